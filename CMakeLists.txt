@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.25)
+project(smap VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "The stochastic map of Smith, Self & Cheeseman against the full batch optimum")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_program(SMAP_CCACHE ccache)
+if(SMAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SMAP_CCACHE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)  # also defines SuiteSparse::CHOLMOD
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math (chi-square quantiles)
+
+# Warnings for our own targets only (not for the dependencies' headers).
+add_library(smap_warnings INTERFACE)
+target_compile_options(smap_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+include(GNUInstallDirs)
+set(SMAP_INCLUDE_INSTALL_DIR ${CMAKE_INSTALL_INCLUDEDIR}/smap)
+
+add_subdirectory(geometry)
+add_subdirectory(datasets)
+add_subdirectory(stochastic_map)
+add_subdirectory(batch_ls)
+add_subdirectory(compare)
+
+if(SMAP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SMAP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# Exported package: find_package(smap) gives smap::geometry, smap::datasets, ...
+include(CMakePackageConfigHelpers)
+install(EXPORT smapTargets NAMESPACE smap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smap)
+configure_package_config_file(cmake/smapConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/smapConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smap)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/smapConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/smapConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/smapConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smap)

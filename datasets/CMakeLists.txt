@@ -1,0 +1,13 @@
+# datasets/: the pose/constraint graph, g2o / TORO / iSAM I/O, the shared objective.
+include(${PROJECT_SOURCE_DIR}/cmake/SmapModule.cmake)
+add_library(smap_datasets STATIC
+  graph.cc
+)
+add_library(smap::datasets ALIAS smap_datasets)
+set_target_properties(smap_datasets PROPERTIES EXPORT_NAME datasets POSITION_INDEPENDENT_CODE ON)
+target_include_directories(smap_datasets PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${SMAP_INCLUDE_INSTALL_DIR}>)
+target_link_libraries(smap_datasets PUBLIC smap::geometry PRIVATE $<BUILD_INTERFACE:smap_warnings>)
+install(TARGETS smap_datasets EXPORT smapTargets)
+smap_install_headers(datasets)

@@ -1,0 +1,47 @@
+// Reading and writing graphs: g2o, TORO and iSAM text files (formats in docs/DATASETS.md).
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <string>
+#include <string_view>
+
+#include "datasets/graph.h"
+
+namespace smap::datasets {
+
+enum class Format { kAuto, kG2o, kToro, kIsam };
+
+struct ReadOptions {
+  Format format = Format::kAuto;  ///< kAuto: from the extension, then from the first tag
+  bool skip_unknown_tags = false;  ///< count and skip unknown tags instead of failing
+  /// Replace a non-positive-definite information matrix by its block-diagonal part
+  /// (translation and rotation blocks; what SE-Sync effectively reads) and count it,
+  /// instead of failing on it.
+  bool repair_information = false;
+};
+
+/// What a read saw, beyond the graph itself.
+struct ReadReport {
+  Format format = Format::kAuto;
+  std::map<std::string, std::size_t> tags;          ///< tag → lines read
+  std::map<std::string, std::size_t> skipped_tags;  ///< unknown tag → lines skipped
+  std::size_t repaired_information = 0;             ///< edges repaired (repair_information)
+  std::size_t comment_lines = 0;
+  bool initial_from_edges = false;  ///< some nodes had no vertex line (spanning-tree guess)
+};
+
+/// Reads a graph file; throws ParseError (file, line, problem) on any bad input.
+Graph read_graph(const std::string& path, const ReadOptions& options = {},
+                 ReadReport* report = nullptr);
+/// Parses text already in memory; `name` is used in error messages.
+Graph parse_graph(std::string_view text, const std::string& name, const ReadOptions& options,
+                  ReadReport* report = nullptr);
+
+/// Writes g2o (or TORO) with full precision so that read → write → read is bit-exact.
+/// Written to a temporary file beside `path` and renamed into place: no half-written
+/// output, even when interrupted. Throws std::runtime_error on I/O failure.
+void write_graph(const Graph& graph, const std::string& path, Format format = Format::kG2o);
+std::string format_graph(const Graph& graph, Format format = Format::kG2o);
+
+}  // namespace smap::datasets
