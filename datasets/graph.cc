@@ -9,20 +9,28 @@ namespace smap::datasets {
 
 int parameter_size(NodeKind kind) {
   switch (kind) {
-    case NodeKind::kPose2: return 3;
-    case NodeKind::kPoint2: return 2;
-    case NodeKind::kPose3: return 7;
-    case NodeKind::kPoint3: return 3;
+    case NodeKind::kPose2:
+      return 3;
+    case NodeKind::kPoint2:
+      return 2;
+    case NodeKind::kPose3:
+      return 7;
+    case NodeKind::kPoint3:
+      return 3;
   }
   return 0;
 }
 
 int tangent_size(NodeKind kind) {
   switch (kind) {
-    case NodeKind::kPose2: return 3;
-    case NodeKind::kPoint2: return 2;
-    case NodeKind::kPose3: return 6;
-    case NodeKind::kPoint3: return 3;
+    case NodeKind::kPose2:
+      return 3;
+    case NodeKind::kPoint2:
+      return 2;
+    case NodeKind::kPose3:
+      return 6;
+    case NodeKind::kPoint3:
+      return 3;
   }
   return 0;
 }
@@ -35,22 +43,32 @@ bool is_pose(NodeKind kind) { return kind == NodeKind::kPose2 || kind == NodeKin
 
 const char* to_string(NodeKind kind) {
   switch (kind) {
-    case NodeKind::kPose2: return "pose2";
-    case NodeKind::kPoint2: return "point2";
-    case NodeKind::kPose3: return "pose3";
-    case NodeKind::kPoint3: return "point3";
+    case NodeKind::kPose2:
+      return "pose2";
+    case NodeKind::kPoint2:
+      return "point2";
+    case NodeKind::kPose3:
+      return "pose3";
+    case NodeKind::kPoint3:
+      return "point3";
   }
   return "?";
 }
 
 const char* to_string(EdgeKind kind) {
   switch (kind) {
-    case EdgeKind::kRelativePose2: return "relative_pose2";
-    case EdgeKind::kPosePoint2: return "pose_point2";
-    case EdgeKind::kRelativePose3: return "relative_pose3";
-    case EdgeKind::kPosePoint3: return "pose_point3";
-    case EdgeKind::kPrior: return "prior";
-    case EdgeKind::kShape: return "shape";
+    case EdgeKind::kRelativePose2:
+      return "relative_pose2";
+    case EdgeKind::kPosePoint2:
+      return "pose_point2";
+    case EdgeKind::kRelativePose3:
+      return "relative_pose3";
+    case EdgeKind::kPosePoint3:
+      return "pose_point3";
+    case EdgeKind::kPrior:
+      return "prior";
+    case EdgeKind::kShape:
+      return "shape";
   }
   return "?";
 }
@@ -73,12 +91,18 @@ std::string edge_name(const Edge& e) {
 
 int error_size(const Edge& edge) {
   switch (edge.kind) {
-    case EdgeKind::kRelativePose2: return 3;
-    case EdgeKind::kPosePoint2: return 2;
-    case EdgeKind::kRelativePose3: return 6;
-    case EdgeKind::kPosePoint3: return 3;
-    case EdgeKind::kPrior: return static_cast<int>(edge.information.rows());
-    case EdgeKind::kShape: return shape_error_size(edge.shape);
+    case EdgeKind::kRelativePose2:
+      return 3;
+    case EdgeKind::kPosePoint2:
+      return 2;
+    case EdgeKind::kRelativePose3:
+      return 6;
+    case EdgeKind::kPosePoint3:
+      return 3;
+    case EdgeKind::kPrior:
+      return static_cast<int>(edge.information.rows());
+    case EdgeKind::kShape:
+      return shape_error_size(edge.shape);
   }
   return 0;
 }
@@ -117,8 +141,7 @@ std::size_t Graph::add_edge(Edge edge) {
       const NodeKind have = kind_of(k);
       if (have != want) {
         throw std::invalid_argument(edge_name(edge) + ": node " + std::to_string(edge.nodes[k]) +
-                                    " is a " + to_string(have) + ", expected a " +
-                                    to_string(want));
+                                    " is a " + to_string(have) + ", expected a " + to_string(want));
       }
       ++k;
     }

@@ -37,8 +37,8 @@ using NodeValue = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1>;
 struct Node {
   NodeId id = 0;
   NodeKind kind = NodeKind::kPose2;
-  NodeValue value;     ///< initial estimate (world frame), layout as NodeKind says
-  bool fixed = false;  ///< held constant (g2o FIX)
+  NodeValue value;       ///< initial estimate (world frame), layout as NodeKind says
+  bool fixed = false;    ///< held constant (g2o FIX)
   std::size_t line = 0;  ///< 1-based line of the file that defined it; 0 if none
 };
 
@@ -61,7 +61,8 @@ enum class EdgeKind : std::uint8_t {
 const char* to_string(EdgeKind kind);
 
 /// Shape constraints of the paper's §5. kRectangle: four 2-D points i, j, k, l and
-///   h = [x_i − x_j + x_k − x_l, y_i − y_j + y_k − y_l, (x_i − x_j)(x_k − x_j) + (y_i − y_j)(y_k − y_j)].
+///   h = [x_i − x_j + x_k − x_l, y_i − y_j + y_k − y_l, (x_i − x_j)(x_k − x_j) + (y_i − y_j)(y_k −
+///   y_j)].
 enum class ShapeKind : std::uint8_t { kNone, kRectangle };
 
 using Measurement = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1>;
@@ -91,10 +92,10 @@ using Estimate = std::vector<NodeValue>;
 /// observation by an earlier pose. Creators arrive first at their node; the other edges
 /// (constraints, Case II) follow in file order.
 struct Arrival {
-  std::vector<std::size_t> node_order;               ///< node indices, creation order
-  std::vector<std::optional<std::size_t>> creator;   ///< per node index: its creator edge
-  std::vector<std::size_t> edge_order;               ///< every edge index, arrival order
-  std::vector<bool> is_creator;                      ///< per edge index
+  std::vector<std::size_t> node_order;              ///< node indices, creation order
+  std::vector<std::optional<std::size_t>> creator;  ///< per node index: its creator edge
+  std::vector<std::size_t> edge_order;              ///< every edge index, arrival order
+  std::vector<bool> is_creator;                     ///< per edge index
   /// Node indices without a creator: the first node, and any node that no edge links
   /// to an earlier node (a new component at its arrival; the solvers decide what to do).
   std::vector<std::size_t> roots;

@@ -13,7 +13,7 @@ namespace smap::datasets {
 enum class Format { kAuto, kG2o, kToro, kIsam };
 
 struct ReadOptions {
-  Format format = Format::kAuto;  ///< kAuto: from the extension, then from the first tag
+  Format format = Format::kAuto;   ///< kAuto: from the extension, then from the first tag
   bool skip_unknown_tags = false;  ///< count and skip unknown tags instead of failing
   /// Replace a non-positive-definite information matrix by its block-diagonal part
   /// (translation and rotation blocks; what SE-Sync effectively reads) and count it,
