@@ -1,0 +1,420 @@
+#include "stochastic_map/driver.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "stochastic_map/models.h"
+
+namespace smap::stochastic_map {
+
+namespace ds = datasets;
+namespace g = geometry;
+
+const char* to_string(Solver solver) {
+  switch (solver) {
+    case Solver::kEkf:
+      return "ekf";
+    case Solver::kIekf:
+      return "iekf";
+    case Solver::kFej:
+      return "fej";
+  }
+  return "?";
+}
+
+const char* to_string(Mode mode) { return mode == Mode::kFull ? "full" : "slam"; }
+
+const char* to_string(StepKind kind) {
+  switch (kind) {
+    case StepKind::kRoot:
+      return "root";
+    case StepKind::kCreate:
+      return "create";
+    case StepKind::kMove:
+      return "move";
+    case StepKind::kUpdate:
+      return "update";
+    case StepKind::kSkipped:
+      return "skipped";
+  }
+  return "?";
+}
+
+Matrix DriverResult::marginal_covariance(std::size_t node_index) const {
+  if (node_index >= kept.size() || !kept[node_index]) {
+    throw std::out_of_range("marginal_covariance: node index " + std::to_string(node_index) +
+                            " is not in the final map");
+  }
+  return map.covariance(node_ids[node_index]);
+}
+
+Matrix DriverResult::cross_covariance(std::size_t node_a, std::size_t node_b) const {
+  for (const std::size_t i : {node_a, node_b}) {
+    if (i >= kept.size() || !kept[i]) {
+      throw std::out_of_range("cross_covariance: node index " + std::to_string(i) +
+                              " is not in the final map");
+    }
+  }
+  return map.covariance(node_ids[node_a], node_ids[node_b]);
+}
+
+std::size_t state_dimension(const ds::Graph& graph, Mode mode) {
+  std::size_t n = 0;
+  int robot = 0;
+  for (const ds::Node& node : graph.nodes()) {
+    const int d = ds::tangent_size(node.kind);
+    if (mode == Mode::kSlam && ds::is_pose(node.kind)) {
+      robot = std::max(robot, d);
+    } else {
+      n += static_cast<std::size_t>(d);
+    }
+  }
+  return n + static_cast<std::size_t>(robot);
+}
+
+std::size_t covariance_bytes(std::size_t dimension) {
+  return sizeof(double) * (dimension * (dimension + 1) / 2);
+}
+
+std::optional<std::size_t> available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  std::size_t value = 0;
+  std::string unit;
+  while (in >> key >> value) {
+    std::getline(in, unit);
+    if (key == "MemAvailable:") return value * 1024;
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string edge_text(const ds::Graph& graph, std::size_t e) {
+  const ds::Edge& edge = graph.edges()[e];
+  std::string s = "edge " + std::to_string(e) + " (" + ds::to_string(edge.kind);
+  for (const ds::NodeId id : edge.nodes) s += " " + std::to_string(id);
+  s += ")";
+  if (edge.line != 0) s += " at line " + std::to_string(edge.line);
+  if (!graph.source().empty()) s = graph.source() + ": " + s;
+  return s;
+}
+
+// C(v) = Ω⁻¹ (0 for an exact edge).
+Matrix noise_of(const ds::Graph& graph, std::size_t e) {
+  const ds::Edge& edge = graph.edges()[e];
+  const int m = ds::error_size(edge);
+  if (edge.exact) return Matrix::Zero(m, m);
+  const Matrix omega = edge.information;
+  const Eigen::LLT<Matrix> llt(0.5 * (omega + omega.transpose()));
+  if (llt.info() != Eigen::Success) {
+    throw std::invalid_argument(edge_text(graph, e) +
+                                ": information matrix is not positive definite");
+  }
+  return llt.solve(Matrix::Identity(m, m));
+}
+
+g::Pose2d pose_of(const ds::Measurement& z) { return g::Pose2d(z(0), z(1), z(2)); }
+g::Point2d point_of(const ds::Measurement& z) { return g::Point2d(z(0), z(1)); }
+
+// The Case II model of an edge, with its own error as r (geometry/errors2.h, shapes.h).
+Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
+  const ds::Edge& edge = graph.edges()[e];
+  const Matrix noise = noise_of(graph, e);
+  const std::vector<ds::NodeId>& n = edge.nodes;
+  switch (edge.kind) {
+    case ds::EdgeKind::kRelativePose2:
+      return relative_pose(n[0], n[1], pose_of(edge.z), noise);
+    case ds::EdgeKind::kPosePoint2:
+      return pose_point(n[0], n[1], point_of(edge.z), noise);
+    case ds::EdgeKind::kPrior: {
+      const ds::NodeKind kind = graph.node(n[0]).kind;
+      if (kind == ds::NodeKind::kPose2) return pose_prior(n[0], pose_of(edge.z), noise);
+      if (kind == ds::NodeKind::kPoint2) return point_prior(n[0], point_of(edge.z), noise);
+      break;
+    }
+    case ds::EdgeKind::kShape:
+      if (edge.shape == ds::ShapeKind::kRectangle) {
+        if (edge.z.norm() != 0.0) {
+          throw std::invalid_argument(edge_text(graph, e) + ": a rectangle needs z = 0");
+        }
+        return rectangle(n[0], n[1], n[2], n[3], noise);
+      }
+      break;
+    case ds::EdgeKind::kRelativePose3:
+    case ds::EdgeKind::kPosePoint3:
+      break;
+  }
+  throw std::invalid_argument(edge_text(graph, e) + ": the filter has no model for it");
+}
+
+// Mean and covariance of a node from a prior edge on it (Case I-a): x = z ⊕ r for a
+// pose (C = D Ω⁻¹ Dᵀ, D = diag(R(z_φ), 1)), x = z + r for a point.
+void add_from_prior(StochasticMap& map, const ds::Graph& graph, std::size_t node, std::size_t e) {
+  const ds::Node& n = graph.nodes()[node];
+  const ds::Edge& edge = graph.edges()[e];
+  Matrix C = noise_of(graph, e);
+  if (n.kind == ds::NodeKind::kPose2) {
+    Matrix D = Matrix::Identity(3, 3);
+    D.topLeftCorner(2, 2) = g::rotation2(edge.z(2));
+    C = D * C * D.transpose();
+  }
+  map.add_object(n.id, n.kind, edge.z, C);
+}
+
+class Run {
+ public:
+  Run(const ds::Graph& graph, const DriverOptions& options)
+      : graph_(graph), options_(options), start_(Clock::now()), last_report_(start_) {
+    update_.max_iterations = options.solver == Solver::kIekf ? options.iekf_max_iterations : 1;
+    update_.step_tolerance = options.iekf_tolerance;
+    update_.linearization =
+        options.solver == Solver::kFej ? Linearization::kFirstEstimate : Linearization::kCurrent;
+    update_.joseph = options.joseph;
+    update_.gate_probability = options.gate_probability;
+  }
+
+  DriverResult run();
+
+ private:
+  void root(std::size_t node);
+  void create(std::size_t node, std::size_t e);
+  void constrain(std::size_t e);
+  void record(StepKind kind, std::size_t index, const UpdateReport* report = nullptr);
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  ds::NodeId id(std::size_t node) const { return graph_.nodes()[node].id; }
+
+  const ds::Graph& graph_;
+  const DriverOptions& options_;
+  UpdateOptions update_;
+  Clock::time_point start_;
+  Clock::time_point last_report_;
+  bool reported_ = false;
+  std::size_t steps_total_ = 0;
+  std::size_t steps_done_ = 0;
+  std::vector<std::optional<std::size_t>> prior_of_;  // per node: a prior edge used at its root
+  std::vector<bool> prior_used_;                      // per edge
+  std::optional<std::size_t> robot_;                  // SLAM mode: node index of the robot
+  DriverResult result_;
+};
+
+void Run::record(StepKind kind, std::size_t index, const UpdateReport* report) {
+  StepRecord r;
+  r.kind = kind;
+  r.edge = index;
+  r.seconds = elapsed();
+  r.state_size = result_.map.dimension();
+  if (report != nullptr) {
+    r.nis = report->nis;
+    r.rows = static_cast<int>(report->innovation.size());
+    r.iterations = report->iterations;
+    r.accepted = report->accepted;
+  }
+  result_.steps.push_back(r);
+  ++steps_done_;
+  if (!options_.progress) return;
+  const Clock::time_point now = Clock::now();
+  if (std::chrono::duration<double>(now - last_report_).count() >=
+      options_.progress_interval_seconds) {
+    last_report_ = now;
+    reported_ = true;
+    options_.progress({steps_done_, steps_total_, r.seconds, r.state_size, result_.accepted,
+                       result_.rejected, false});
+  }
+}
+
+void Run::root(std::size_t node) {
+  const ds::Node& n = graph_.nodes()[node];
+  if (!is_supported(n.kind)) {
+    throw std::invalid_argument("node " + std::to_string(n.id) + ": the filter holds no " +
+                                ds::to_string(n.kind) + " entries");
+  }
+  if (options_.mode == Mode::kSlam && ds::is_pose(n.kind)) {
+    if (robot_) {
+      throw std::invalid_argument("slam mode follows one robot: pose " + std::to_string(n.id) +
+                                  " starts a second trajectory");
+    }
+    robot_ = node;
+  }
+  if (prior_of_[node]) {
+    add_from_prior(result_.map, graph_, node, *prior_of_[node]);
+    prior_used_[*prior_of_[node]] = true;
+  } else {
+    // The gauge of §5: this node is the frame its component is expressed in.
+    const int d = ds::tangent_size(n.kind);
+    result_.map.add_object(n.id, n.kind, n.value, Matrix::Zero(d, d));
+  }
+  ++result_.roots;
+  record(StepKind::kRoot, node);
+}
+
+void Run::create(std::size_t node, std::size_t e) {
+  const ds::Edge& edge = graph_.edges()[e];
+  const ds::Node& n = graph_.nodes()[node];
+  if (!is_supported(n.kind)) {
+    throw std::invalid_argument("node " + std::to_string(n.id) + ": the filter holds no " +
+                                ds::to_string(n.kind) + " entries");
+  }
+  const Matrix noise = noise_of(graph_, e);
+  const bool second = edge.nodes[1] == n.id;  // the new node is the edge's second node
+  const ds::NodeId other = second ? edge.nodes[0] : edge.nodes[1];
+  if (!result_.map.contains(other)) {
+    throw std::invalid_argument(edge_text(graph_, e) + " creates node " + std::to_string(n.id) +
+                                " from node " + std::to_string(other) +
+                                ", which is no longer in the map (slam mode keeps only the "
+                                "current pose)");
+  }
+  if (edge.kind == ds::EdgeKind::kRelativePose2) {
+    if (options_.mode == Mode::kSlam) {
+      // The robot moves (§4.1): its old pose is overwritten, i.e. marginalised.
+      result_.estimate[*robot_] = result_.map.mean(other);
+      result_.map.move(other, odometry(pose_of(edge.z), noise, !second), update_.linearization);
+      result_.map.rename(other, n.id);
+      robot_ = node;
+      record(StepKind::kMove, e);
+      return;
+    }
+    result_.map.add_object(n.id, relative_pose_entry(other, pose_of(edge.z), noise, !second));
+  } else if (edge.kind == ds::EdgeKind::kPosePoint2) {
+    result_.map.add_object(n.id, compounded_point(other, point_of(edge.z), noise));
+  } else {
+    throw std::invalid_argument(edge_text(graph_, e) + ": cannot create a node from it");
+  }
+  record(StepKind::kCreate, e);
+}
+
+void Run::constrain(std::size_t e) {
+  if (prior_used_[e]) return;  // already the root's Case I-a estimate
+  const ds::Edge& edge = graph_.edges()[e];
+  for (const ds::NodeId id : edge.nodes) {
+    if (!result_.map.contains(id)) {
+      ++result_.skipped;
+      record(StepKind::kSkipped, e);
+      return;
+    }
+  }
+  const Constraint c = constraint_of(graph_, e);
+  UpdateReport report;
+  try {
+    report = result_.map.constrain(c, update_);
+  } catch (const std::domain_error& error) {
+    throw std::domain_error(edge_text(graph_, e) + ": " + error.what());
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(edge_text(graph_, e) + ": " + error.what());
+  }
+  if (report.accepted) {
+    ++result_.accepted;
+  } else {
+    ++result_.rejected;
+  }
+  record(StepKind::kUpdate, e, &report);
+}
+
+DriverResult Run::run() {
+  const std::size_t nodes = graph_.num_nodes();
+  const ds::Arrival arrival = graph_.arrival();
+
+  // Memory, before anything is allocated.
+  const std::size_t dim = state_dimension(graph_, options_.mode);
+  const std::size_t bytes = covariance_bytes(dim);
+  // The other buffers are O(n): entries, C Hᵀ and the gathered column blocks.
+  const std::size_t needed = bytes + 64 * sizeof(double) * dim + 256 * nodes;
+  std::size_t limit = std::numeric_limits<std::size_t>::max();
+  std::string limited_by;
+  if (const auto avail = available_memory_bytes()) {
+    limit = *avail;
+    limited_by = "available memory (MemAvailable)";
+  }
+  if (options_.memory_limit_bytes != 0 && options_.memory_limit_bytes < limit) {
+    limit = options_.memory_limit_bytes;
+    limited_by = "the memory limit";
+  }
+  if (needed > limit) {
+    std::ostringstream msg;
+    msg << "the covariance of a " << dim << "-dimensional state (" << to_string(options_.mode)
+        << " mode) needs " << needed << " bytes (" << bytes
+        << " for 8·n(n+1)/2 numbers), more than " << limited_by << " of " << limit << " bytes";
+    throw InsufficientMemory(needed, limit, msg.str());
+  }
+  result_.map.reserve(dim);
+
+  result_.estimate = graph_.values();
+  result_.node_ids.reserve(nodes);
+  for (const ds::Node& n : graph_.nodes()) result_.node_ids.push_back(n.id);
+  prior_of_.assign(nodes, std::nullopt);
+  prior_used_.assign(graph_.num_edges(), false);
+  for (const std::size_t root : arrival.roots) {
+    for (std::size_t e = 0; e < graph_.num_edges(); ++e) {
+      const ds::Edge& edge = graph_.edges()[e];
+      if (edge.kind == ds::EdgeKind::kPrior && edge.nodes[0] == id(root)) {
+        prior_of_[root] = e;
+        break;
+      }
+    }
+  }
+  steps_total_ = nodes + graph_.num_edges();
+  for (const std::size_t root : arrival.roots) {
+    if (prior_of_[root]) --steps_total_;
+  }
+  for (std::size_t e = 0; e < graph_.num_edges(); ++e) {
+    if (arrival.is_creator[e]) --steps_total_;
+  }
+
+  // Edges are in arrival order, grouped by the node they arrive with (its largest node
+  // index); a node comes into being (root or creator) before its group.
+  std::vector<std::size_t> arrives(graph_.num_edges(), 0);
+  for (std::size_t e = 0; e < graph_.num_edges(); ++e) {
+    for (const ds::NodeId nid : graph_.edges()[e].nodes) {
+      arrives[e] = std::max(arrives[e], graph_.index_of(nid));
+    }
+  }
+  std::size_t next = 0;
+  for (const std::size_t node : arrival.node_order) {
+    if (!arrival.creator[node]) root(node);
+    for (; next < arrival.edge_order.size() && arrives[arrival.edge_order[next]] == node; ++next) {
+      const std::size_t e = arrival.edge_order[next];
+      if (arrival.is_creator[e]) {
+        create(node, e);
+      } else {
+        constrain(e);
+      }
+    }
+  }
+
+  result_.kept.assign(nodes, false);
+  for (std::size_t i = 0; i < nodes; ++i) {
+    if (result_.map.contains(id(i))) {
+      result_.kept[i] = true;
+      result_.estimate[i] = result_.map.mean(id(i));
+    }
+  }
+  result_.seconds = elapsed();
+  result_.state_size = result_.map.dimension();
+  result_.covariance_bytes = covariance_bytes(result_.state_size);
+  if (options_.progress && reported_) {
+    options_.progress({steps_done_, steps_total_, result_.seconds, result_.state_size,
+                       result_.accepted, result_.rejected, true});
+  }
+  return std::move(result_);
+}
+
+}  // namespace
+
+DriverResult run_filter(const ds::Graph& graph, const DriverOptions& options) {
+  if (options.iekf_max_iterations < 1) {
+    throw std::invalid_argument("run_filter: iekf_max_iterations must be at least 1");
+  }
+  if (!(options.gate_probability >= 0.0 && options.gate_probability < 1.0)) {
+    throw std::invalid_argument("run_filter: gate_probability must be in [0, 1)");
+  }
+  return Run(graph, options).run();
+}
+
+}  // namespace smap::stochastic_map

@@ -1,0 +1,140 @@
+// The incremental driver: feeds a datasets::Graph to a StochasticMap in arrival order
+// (docs/ARCHITECTURE.md "Arrival order"). A node's creator edge adds it (Case I-b, eq.
+// 14) — or, for the robot in SLAM mode, moves it (§4.1); every other edge is a
+// constraint (Case II, eqs. 15-16) with the edge's own error as measurement model.
+//
+//   DriverResult result = run_filter(graph, options);
+//
+// Gauge: the first node is the world frame with zero covariance, as in the paper's
+// developed example (§5) — unless a prior edge is attached to it, which then gives its
+// mean and covariance (Case I-a, eq. 13) instead.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "datasets/graph.h"
+#include "stochastic_map/stochastic_map.h"
+
+namespace smap::stochastic_map {
+
+enum class Solver {
+  kEkf,   ///< the EKF of eq. 16
+  kIekf,  ///< the iterated EKF of §4.2.3
+  kFej,   ///< the EKF with first-estimate Jacobians (Huang, Mourikis & Roumeliotis)
+};
+
+enum class Mode {
+  kFull,  ///< keep every node: delayed-state pose SLAM, comparable with the batch optimum
+  kSlam,  ///< keep the current robot pose and the points: EKF-SLAM, the robot moves (§4.1)
+};
+
+const char* to_string(Solver solver);
+const char* to_string(Mode mode);
+
+/// What happened at one step of the run.
+enum class StepKind : unsigned char {
+  kRoot,     ///< a node without creator added by Case I-a (gauge or prior)
+  kCreate,   ///< a node added by Case I-b from its creator edge
+  kMove,     ///< SLAM mode: the robot moved along an odometry edge (§4.1)
+  kUpdate,   ///< a Case II constraint (accepted or rejected by the gate)
+  kSkipped,  ///< SLAM mode: an edge on a pose no longer in the map
+};
+const char* to_string(StepKind kind);
+
+struct StepRecord {
+  StepKind kind = StepKind::kUpdate;
+  std::size_t edge = 0;        ///< edge index (for kRoot: the node index)
+  double seconds = 0.0;        ///< wall time since the start of the run, after the step
+  std::size_t state_size = 0;  ///< state dimension after the step
+  double nis = 0.0;            ///< kUpdate: νᵀ S⁻¹ ν at the prior
+  int rows = 0;                ///< kUpdate: measurement rows m
+  int iterations = 0;          ///< kUpdate: linearisations (1 for EKF and FEJ)
+  bool accepted = true;        ///< kUpdate: false when the gate rejected it
+};
+
+/// Sent to DriverOptions::progress at most once per progress_interval_seconds.
+struct Progress {
+  std::size_t steps_done = 0;
+  std::size_t steps_total = 0;
+  double seconds = 0.0;
+  std::size_t state_size = 0;
+  std::size_t accepted = 0;
+  std::size_t rejected = 0;
+  bool finished = false;  ///< the last call, at the end of a run that reported progress
+};
+
+struct DriverOptions {
+  Solver solver = Solver::kEkf;
+  Mode mode = Mode::kFull;
+  /// 0: no gating. Otherwise Case II updates whose NIS exceeds χ²_m(p) are rejected and
+  /// counted.
+  double gate_probability = 0.0;
+  int iekf_max_iterations = 10;
+  double iekf_tolerance = 1e-9;
+  bool joseph = false;
+  /// Upper bound on the covariance memory; 0: only the memory the system has available.
+  std::size_t memory_limit_bytes = 0;
+  /// Called with the progress of runs longer than progress_interval_seconds; the
+  /// library itself never prints.
+  std::function<void(const Progress&)> progress;
+  double progress_interval_seconds = 1.0;
+};
+
+/// Thrown before anything is allocated when the covariance would not fit.
+class InsufficientMemory : public std::runtime_error {
+ public:
+  InsufficientMemory(std::size_t needed, std::size_t available, const std::string& what)
+      : std::runtime_error(what), needed_(needed), available_(available) {}
+  std::size_t needed_bytes() const { return needed_; }
+  std::size_t available_bytes() const { return available_; }
+
+ private:
+  std::size_t needed_;
+  std::size_t available_;
+};
+
+class DriverResult {
+ public:
+  /// Final estimate of every node, aligned with graph.nodes() (graph layout). Nodes
+  /// not kept (SLAM mode: the past poses) hold their estimate at the moment the robot
+  /// left them (the filtered, not smoothed, trajectory).
+  datasets::Estimate estimate;
+  std::vector<bool> kept;  ///< per node index: in the final map
+  std::vector<StepRecord> steps;
+  std::size_t accepted = 0;    ///< Case II updates applied
+  std::size_t rejected = 0;    ///< Case II updates rejected by the gate
+  std::size_t skipped = 0;     ///< SLAM mode: edges on poses no longer in the map
+  std::size_t roots = 0;       ///< nodes added without creator (the first, and new components)
+  double seconds = 0.0;        ///< wall time of the run
+  std::size_t state_size = 0;  ///< final state dimension
+  std::size_t covariance_bytes = 0;  ///< bytes of the packed covariance, 8·n(n+1)/2
+  StochasticMap map;                 ///< the final map (entry id = graph node id)
+
+  /// Marginal covariance of a kept node (tangent order as the node kind); throws
+  /// std::out_of_range when the node is not kept.
+  Matrix marginal_covariance(std::size_t node_index) const;
+  /// Cross-covariance of two kept nodes.
+  Matrix cross_covariance(std::size_t node_a, std::size_t node_b) const;
+  /// Graph node ids, per node index (kept or not).
+  std::vector<datasets::NodeId> node_ids;
+};
+
+/// State dimension the run will reach: Σ tangent sizes of all nodes (full mode), or of the
+/// points plus one robot pose (SLAM mode).
+std::size_t state_dimension(const datasets::Graph& graph, Mode mode);
+/// Bytes of the packed covariance of that dimension, 8·n(n+1)/2.
+std::size_t covariance_bytes(std::size_t dimension);
+/// MemAvailable of /proc/meminfo in bytes, or nullopt where it cannot be read.
+std::optional<std::size_t> available_memory_bytes();
+
+/// Runs the filter over the graph. Throws InsufficientMemory (before allocating) when
+/// the covariance does not fit, std::invalid_argument on edges it cannot model (naming
+/// the edge and its line), and whatever the map throws on bad data.
+DriverResult run_filter(const datasets::Graph& graph, const DriverOptions& options);
+
+}  // namespace smap::stochastic_map

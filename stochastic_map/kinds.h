@@ -1,0 +1,56 @@
+// The kinds of entry a stochastic map holds (§2.1: the spatial variables of one
+// relationship) and the update of an entry's parameters along its tangent, x ⊞ δ.
+//
+// The covariance C(x) is over the tangent δ of every entry. For the 2-D kinds the tangent
+// is the additive parameter vector of the paper, (x, y, φ) with φ wrapped and (x, y), so
+// x ⊞ δ = x + δ exactly as the paper differentiates.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "datasets/graph.h"
+#include "geometry/angle.h"
+
+namespace smap::stochastic_map {
+
+using EntryId = std::int64_t;          ///< an entry's name (the driver uses graph node ids)
+using EntryKind = datasets::NodeKind;  ///< pose2, point2, pose3, point3
+using Value = datasets::NodeValue;     ///< an entry's parameters, layout as NodeKind says
+
+/// tangent_size(kind): degrees of freedom, the rows of an entry's covariance block;
+/// parameter_size(kind): stored parameters.
+using datasets::parameter_size;
+using datasets::tangent_size;
+
+/// x ⊞ δ, written over the scalar so that ceres::Jet runs it:
+///   pose2  (x + δx, y + δy, wrap(φ + δφ));   point2 (x + δx, y + δy).
+/// `x` has parameter_size(kind) numbers, `delta` tangent_size(kind), `out` parameter_size.
+template <typename T>
+void plus(EntryKind kind, const double* x, const T* delta, T* out) {
+  switch (kind) {
+    case EntryKind::kPose2:
+      out[0] = T(x[0]) + delta[0];
+      out[1] = T(x[1]) + delta[1];
+      out[2] = geometry::wrap_angle(T(T(x[2]) + delta[2]));
+      return;
+    case EntryKind::kPoint2:
+      out[0] = T(x[0]) + delta[0];
+      out[1] = T(x[1]) + delta[1];
+      return;
+    case EntryKind::kPose3:
+    case EntryKind::kPoint3:
+      break;
+  }
+  throw std::invalid_argument(std::string("stochastic map: no tangent update for a ") +
+                              datasets::to_string(kind) + " entry");
+}
+
+/// Whether the map can hold entries of this kind.
+inline bool is_supported(EntryKind kind) {
+  return kind == EntryKind::kPose2 || kind == EntryKind::kPoint2;
+}
+
+}  // namespace smap::stochastic_map

@@ -1,0 +1,641 @@
+#include "stochastic_map/stochastic_map.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "geometry/point2.h"
+#include "geometry/pose2.h"
+#include "stochastic_map/gating.h"
+
+namespace smap::stochastic_map {
+
+namespace {
+
+std::string id_text(EntryId id) { return std::to_string(id); }
+
+std::size_t column_start(std::size_t j) { return j * (j + 1) / 2; }
+
+// Throws unless M is a finite, symmetric (to round-off), positive semi-definite d×d
+// matrix. C(v) = 0 (an exact constraint) passes.
+void check_covariance(const Matrix& M, Eigen::Index d, const std::string& what) {
+  if (M.rows() != d || M.cols() != d) {
+    throw std::invalid_argument(what + " must be " + std::to_string(d) + "x" + std::to_string(d) +
+                                ", is " + std::to_string(M.rows()) + "x" +
+                                std::to_string(M.cols()));
+  }
+  if (!M.allFinite()) throw std::invalid_argument(what + " has a non-finite entry");
+  if (d == 0) return;
+  const double scale = std::max(1.0, M.cwiseAbs().maxCoeff());
+  if (!(M - M.transpose()).isZero(1e-9 * scale)) {
+    throw std::invalid_argument(what + " is not symmetric");
+  }
+  const Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (M + M.transpose()),
+                                                  Eigen::EigenvaluesOnly);
+  if (eig.eigenvalues().minCoeff() < -1e-12 * scale) {
+    throw std::invalid_argument(what + " is not positive semi-definite (smallest eigenvalue " +
+                                std::to_string(eig.eigenvalues().minCoeff()) + ")");
+  }
+}
+
+void check_value(EntryKind kind, const Value& v, const std::string& what) {
+  if (v.size() != parameter_size(kind)) {
+    throw std::invalid_argument(what + " has " + std::to_string(v.size()) + " numbers, a " +
+                                datasets::to_string(kind) + " needs " +
+                                std::to_string(parameter_size(kind)));
+  }
+  if (!v.allFinite()) throw std::invalid_argument(what + " is not finite");
+}
+
+// x ⊞ δ into a Value of the right size.
+Value plus_value(EntryKind kind, const Value& x, const double* delta) {
+  Value out(parameter_size(kind));
+  plus(kind, x.data(), delta, out.data());
+  return out;
+}
+
+Matrix symmetrized(const Matrix& M) { return 0.5 * (M + M.transpose()); }
+
+// Cholesky factor of an innovation covariance, or a clear error.
+Eigen::LLT<Matrix> factor_innovation(const Matrix& S, const char* what) {
+  if (!S.allFinite()) {
+    throw std::domain_error(std::string(what) + ": innovation covariance is not finite");
+  }
+  Eigen::LLT<Matrix> llt(S);
+  bool ok = llt.info() == Eigen::Success;
+  if (ok) {
+    // LLT succeeds on some matrices that are only semi-definite to round-off; require
+    // a pivot that is not negligible against the diagonal.
+    const double scale = S.diagonal().cwiseAbs().maxCoeff();
+    const double min_pivot = llt.matrixLLT().diagonal().minCoeff();
+    ok = min_pivot > 0.0 && min_pivot * min_pivot > 1e-14 * scale;
+  }
+  if (!ok) {
+    throw std::domain_error(std::string(what) +
+                            ": innovation covariance S = H C Hᵀ + C(v) is not positive "
+                            "definite (the constraint does not constrain the entries)");
+  }
+  return llt;
+}
+
+}  // namespace
+
+// --------------------------------------------------------------------------------------
+// Access
+
+void StochasticMap::reserve(std::size_t dimension) {
+  if (dimension > n_) c_.reserve(column_start(dimension));
+}
+
+std::size_t StochasticMap::capacity() const {
+  // Largest d with d(d+1)/2 ≤ the buffer's capacity.
+  const std::size_t cap = c_.capacity();
+  auto d = static_cast<std::size_t>((std::sqrt(8.0 * static_cast<double>(cap) + 1.0) - 1.0) / 2.0);
+  while (column_start(d + 1) <= cap) ++d;
+  while (d > 0 && column_start(d) > cap) --d;
+  return d;
+}
+
+std::vector<EntryId> StochasticMap::ids() const {
+  std::vector<EntryId> out;
+  out.reserve(entries_.size());
+  for (const Entry& e : entries_) out.push_back(e.id);
+  return out;
+}
+
+const StochasticMap::Entry& StochasticMap::entry(EntryId id, const char* what) const {
+  const auto it = index_.find(id);
+  if (it == index_.end()) {
+    throw std::invalid_argument(std::string(what) + ": unknown entry id " + id_text(id));
+  }
+  return entries_[it->second];
+}
+
+EntryKind StochasticMap::kind(EntryId id) const { return entry(id, "kind").kind; }
+const Value& StochasticMap::mean(EntryId id) const { return entry(id, "mean").value; }
+const Value& StochasticMap::first_estimate(EntryId id) const {
+  return entry(id, "first_estimate").first;
+}
+std::size_t StochasticMap::offset(EntryId id) const { return entry(id, "offset").offset; }
+
+std::vector<StochasticMap::Involved> StochasticMap::involved(const std::vector<EntryId>& ids,
+                                                             const char* what) const {
+  std::vector<Involved> out;
+  out.reserve(ids.size());
+  for (std::size_t a = 0; a < ids.size(); ++a) {
+    for (std::size_t b = 0; b < a; ++b) {
+      if (ids[a] == ids[b]) {
+        throw std::invalid_argument(std::string(what) + ": entry " + id_text(ids[a]) +
+                                    " appears twice");
+      }
+    }
+    const Entry& e = entry(ids[a], what);
+    out.push_back({e.offset, e.dim});
+  }
+  return out;
+}
+
+Matrix StochasticMap::covariance(EntryId id) const { return covariance(id, id); }
+
+Matrix StochasticMap::covariance(EntryId a, EntryId b) const {
+  const Entry& ea = entry(a, "covariance");
+  const Entry& eb = entry(b, "covariance");
+  Matrix M(ea.dim, eb.dim);
+  for (int r = 0; r < ea.dim; ++r) {
+    for (int c = 0; c < eb.dim; ++c) M(r, c) = at(ea.offset + r, eb.offset + c);
+  }
+  return M;
+}
+
+Matrix StochasticMap::covariance() const {
+  Matrix M(n_, n_);
+  for (std::size_t j = 0; j < n_; ++j) {
+    for (std::size_t i = 0; i <= j; ++i) M(i, j) = M(j, i) = c_[column_start(j) + i];
+  }
+  return M;
+}
+
+Matrix StochasticMap::gather(std::size_t o, int d) const {
+  Matrix M(n_, d);
+  for (int c = 0; c < d; ++c) {
+    const std::size_t col = o + c;
+    M.col(c).head(o) = Eigen::Map<const Vector>(c_.data() + column_start(col), o);
+    for (int r = 0; r < d; ++r) M(o + r, c) = at(o + r, col);
+  }
+  // Rows below the block: C(i, o+c) = C(o+c, i) sits in column i, rows o..o+d.
+  for (std::size_t i = o + d; i < n_; ++i) {
+    const double* src = c_.data() + column_start(i) + o;
+    for (int c = 0; c < d; ++c) M(i, c) = src[c];
+  }
+  return M;
+}
+
+void StochasticMap::scatter(std::size_t o, int d, const Matrix& M, const Matrix& D) {
+  for (int c = 0; c < d; ++c) {
+    const std::size_t col = o + c;
+    Eigen::Map<Vector>(c_.data() + column_start(col), o) = M.col(c).head(o);
+    for (int r = 0; r <= c; ++r) c_[column_start(col) + o + r] = D(r, c);
+  }
+  for (std::size_t i = o + d; i < n_; ++i) {
+    double* dst = c_.data() + column_start(i) + o;
+    for (int c = 0; c < d; ++c) dst[c] = M(i, c);
+  }
+}
+
+Matrix StochasticMap::joint(const std::vector<Involved>& blocks) const {
+  int k = 0;
+  for (const Involved& b : blocks) k += b.dim;
+  Matrix M(k, k);
+  int ra = 0;
+  for (const Involved& a : blocks) {
+    int cb = 0;
+    for (const Involved& b : blocks) {
+      for (int r = 0; r < a.dim; ++r) {
+        for (int c = 0; c < b.dim; ++c) M(ra + r, cb + c) = at(a.offset + r, b.offset + c);
+      }
+      cb += b.dim;
+    }
+    ra += a.dim;
+  }
+  return M;
+}
+
+// --------------------------------------------------------------------------------------
+// Reading the map, §3.2.4
+
+Relationship StochasticMap::relation(EntryId from, EntryId to) const {
+  const Entry& f = entry(from, "relation");
+  const Entry& t = entry(to, "relation");
+  const std::vector<Involved> blocks{{f.offset, f.dim}, {t.offset, t.dim}};
+  Matrix J(t.dim, f.dim + t.dim);
+  Relationship out;
+  namespace g = geometry;
+  if (f.kind == EntryKind::kPose2 && t.kind == EntryKind::kPose2) {
+    g::Mat3<double> J1;
+    g::Mat3<double> J2;
+    out.mean = g::tail_to_tail(g::Pose2d(f.value), g::Pose2d(t.value), &J1, &J2);
+    J << J1, J2;
+  } else if (f.kind == EntryKind::kPose2 && t.kind == EntryKind::kPoint2) {
+    g::Mat23<double> J1;
+    g::Mat2<double> J2;
+    out.mean = g::transform_to(g::Pose2d(f.value), g::Point2d(t.value), &J1, &J2);
+    J << J1, J2;
+  } else if (f.kind == EntryKind::kPoint2 &&
+             (t.kind == EntryKind::kPoint2 || t.kind == EntryKind::kPose2)) {
+    // A point carries no orientation: the relation is the offset in world axes.
+    out.mean = t.value;
+    out.mean.head<2>() -= f.value.head<2>();
+    J.setZero();
+    J.leftCols(2).topRows(2) = -Eigen::Matrix2d::Identity();
+    J.rightCols(t.dim).setIdentity();
+  } else {
+    throw std::invalid_argument(std::string("relation: no relation from a ") +
+                                datasets::to_string(f.kind) + " to a " +
+                                datasets::to_string(t.kind));
+  }
+  out.covariance = symmetrized(J * joint(blocks) * J.transpose());
+  return out;
+}
+
+Relationship StochasticMap::world_from(EntryId pose) const {
+  const Entry& e = entry(pose, "world_from");
+  if (e.kind != EntryKind::kPose2) {
+    throw std::invalid_argument("world_from: entry " + id_text(pose) + " is not a pose");
+  }
+  geometry::Mat3<double> J;
+  Relationship out;
+  out.mean = geometry::inverse(geometry::Pose2d(e.value), &J);
+  out.covariance = symmetrized(J * covariance(pose) * J.transpose());
+  return out;
+}
+
+std::vector<SeenEntry> StochasticMap::view_from(EntryId pose) const {
+  const Entry& e = entry(pose, "view_from");
+  if (e.kind != EntryKind::kPose2) {
+    throw std::invalid_argument("view_from: entry " + id_text(pose) + " is not a pose");
+  }
+  std::vector<SeenEntry> out;
+  out.reserve(entries_.size());
+  for (const Entry& other : entries_) {
+    if (other.id != pose) out.push_back({other.id, relation(pose, other.id)});
+  }
+  return out;
+}
+
+// --------------------------------------------------------------------------------------
+// Case I, §4.2.1
+
+void StochasticMap::grow(std::size_t dimension) {
+  const std::size_t need = column_start(dimension);
+  if (need > c_.capacity()) {
+    // Geometric growth: the n² copy happens O(log n) times, amortised O(n) per dimension.
+    c_.reserve(std::max(need, 2 * c_.capacity()));
+  }
+  c_.resize(need);
+}
+
+void StochasticMap::add_entry(EntryId id, EntryKind kind, const Value& value, const Matrix& B,
+                              const Matrix& A) {
+  const int d = tangent_size(kind);
+  const std::size_t o = n_;
+  grow(n_ + d);  // the only allocation; the map is unchanged if it throws
+  for (int c = 0; c < d; ++c) {
+    double* col = c_.data() + column_start(o + c);
+    if (B.size() == 0) {
+      std::fill(col, col + o, 0.0);
+    } else {
+      Eigen::Map<Vector>(col, o) = B.col(c);
+    }
+    for (int r = 0; r <= c; ++r) col[o + r] = A(r, c);
+  }
+  n_ += d;
+  entries_.push_back({id, kind, o, d, value, value});
+  index_.emplace(id, entries_.size() - 1);
+}
+
+void StochasticMap::add_object(EntryId id, EntryKind kind, const Value& mean,
+                               const Matrix& covariance) {
+  const std::string what = "add_object (Case I-a) of " + id_text(id);
+  if (contains(id)) throw std::invalid_argument(what + ": the id is already in the map");
+  if (!is_supported(kind)) {
+    throw std::invalid_argument(what + ": a " + std::string(datasets::to_string(kind)) +
+                                " entry is not supported");
+  }
+  check_value(kind, mean, what + ": mean");
+  check_covariance(covariance, tangent_size(kind), what + ": covariance");
+  Value value = mean;
+  if (kind == EntryKind::kPose2) value(2) = geometry::wrap_angle(value(2));
+  index_.reserve(entries_.size() + 1);
+  entries_.reserve(entries_.size() + 1);
+  add_entry(id, kind, value, Matrix(), symmetrized(covariance));
+}
+
+void StochasticMap::add_object(EntryId id, const NewEntry& entry_model) {
+  const std::string what = "add_object (Case I-b) of " + id_text(id);
+  if (contains(id)) throw std::invalid_argument(what + ": the id is already in the map");
+  if (!is_supported(entry_model.kind)) {
+    throw std::invalid_argument(what + ": a " + std::string(datasets::to_string(entry_model.kind)) +
+                                " entry is not supported");
+  }
+  if (!entry_model.g) throw std::invalid_argument(what + ": no relation g");
+  const std::vector<Involved> blocks = involved(entry_model.parents, "add_object");
+  const int d = tangent_size(entry_model.kind);
+  int k = 0;
+  std::vector<const Value*> parents;
+  for (const EntryId p : entry_model.parents) {
+    parents.push_back(&entry(p, "add_object").value);
+  }
+  for (const Involved& b : blocks) k += b.dim;
+  const Eigen::Index dz = entry_model.noise.rows();
+  check_covariance(entry_model.noise, dz, what + ": C(z)");
+
+  Value x_new;
+  Matrix G_x(d, k);
+  Matrix G_z(d, dz);
+  entry_model.g(parents, &x_new, &G_x, &G_z);
+  check_value(entry_model.kind, x_new, what + ": g(x, z)");
+  if (G_x.rows() != d || G_x.cols() != k || G_z.rows() != d || G_z.cols() != dz) {
+    throw std::invalid_argument(what + ": Jacobians G_x, G_z have the wrong size");
+  }
+  if (!G_x.allFinite() || !G_z.allFinite()) {
+    throw std::invalid_argument(what + ": Jacobians G_x, G_z are not finite");
+  }
+
+  // Bᵀ = C(x) G_xᵀ from the parents' column blocks (n×d), A = G_x C G_xᵀ + G_z C(z) G_zᵀ.
+  Matrix Bt = Matrix::Zero(n_, d);
+  Matrix Bt_parents(k, d);
+  int col = 0;
+  for (const Involved& b : blocks) {
+    Bt.noalias() += gather(b.offset, b.dim) * G_x.middleCols(col, b.dim).transpose();
+    col += b.dim;
+  }
+  col = 0;
+  for (const Involved& b : blocks) {
+    Bt_parents.middleRows(col, b.dim) = Bt.middleRows(b.offset, b.dim);
+    col += b.dim;
+  }
+  const Matrix A = symmetrized(G_x * Bt_parents + G_z * entry_model.noise * G_z.transpose());
+  index_.reserve(entries_.size() + 1);
+  entries_.reserve(entries_.size() + 1);
+  add_entry(id, entry_model.kind, x_new, Bt, A);
+}
+
+void StochasticMap::rename(EntryId from, EntryId to) {
+  const Entry& e = entry(from, "rename");
+  if (from == to) return;
+  if (contains(to)) {
+    throw std::invalid_argument("rename: entry id " + id_text(to) + " is already in the map");
+  }
+  const auto index = static_cast<std::size_t>(&e - entries_.data());
+  index_.reserve(index_.size() + 1);
+  index_.emplace(to, index);
+  index_.erase(from);
+  entries_[index].id = to;
+}
+
+void StochasticMap::remove(EntryId id) {
+  const Entry& e = entry(id, "remove");
+  const std::size_t o = e.offset;
+  const int d = e.dim;
+  // Columns after the entry lose its rows and shift left by d; each copy moves data to a
+  // lower address, so going forward never overwrites what is still to be read.
+  for (std::size_t j = o + d; j < n_; ++j) {
+    const double* src = c_.data() + column_start(j);
+    double* dst = c_.data() + column_start(j - d);
+    std::copy(src, src + o, dst);
+    std::copy(src + o + d, src + j + 1, dst + o);
+  }
+  n_ -= d;
+  c_.resize(column_start(n_));
+  const std::size_t index = index_.at(id);
+  entries_.erase(entries_.begin() + static_cast<std::ptrdiff_t>(index));
+  index_.erase(id);
+  for (std::size_t i = index; i < entries_.size(); ++i) {
+    entries_[i].offset -= d;
+    index_[entries_[i].id] = i;
+  }
+}
+
+// --------------------------------------------------------------------------------------
+// Moving, §4.1
+
+void StochasticMap::move(EntryId id, const Motion& motion, Linearization linearization) {
+  const std::string what = "move of " + id_text(id);
+  const Entry& e = entry(id, "move");
+  const auto index = static_cast<std::size_t>(&e - entries_.data());
+  if (!motion.f) throw std::invalid_argument(what + ": no process model f");
+  const Eigen::Index dy = motion.noise.rows();
+  check_covariance(motion.noise, dy, what + ": C(y)");
+  Value x_new;
+  Matrix F_x(e.dim, e.dim);
+  Matrix F_y(e.dim, dy);
+  motion.f(e.value, &x_new, &F_x, &F_y);
+  if (linearization == Linearization::kFirstEstimate && motion.endpoint_jacobian) {
+    motion.endpoint_jacobian(e.first, x_new, &F_x);
+  }
+  check_value(e.kind, x_new, what + ": f(x, y)");
+  if (F_x.rows() != e.dim || F_x.cols() != e.dim || F_y.rows() != e.dim || F_y.cols() != dy) {
+    throw std::invalid_argument(what + ": Jacobians F_x, F_y have the wrong size");
+  }
+  if (!F_x.allFinite() || !F_y.allFinite()) {
+    throw std::invalid_argument(what + ": Jacobians F_x, F_y are not finite");
+  }
+  // B'ᵀ = C(:, R) F_xᵀ, A' = F_x C(x_R) F_xᵀ + F_y C(y) F_yᵀ [paper §4.1].
+  const Matrix G = gather(e.offset, e.dim);
+  const Matrix Bt = G * F_x.transpose();
+  const Matrix A = symmetrized(F_x * G.middleRows(e.offset, e.dim) * F_x.transpose() +
+                               F_y * motion.noise * F_y.transpose());
+  scatter(e.offset, e.dim, Bt, A);
+  entries_[index].value = x_new;
+  entries_[index].first = x_new;
+}
+
+// --------------------------------------------------------------------------------------
+// Case II, §4.2.2 - §4.2.3
+
+void StochasticMap::update_upper(const Matrix& X, const Matrix& Y) {
+  // Column j of the upper triangle: C(0..j, j) += X(0..j, :) Y(j, :)ᵀ. One pass over the
+  // stored numbers; X and Y (n×m) stay in cache.
+  for (std::size_t j = 0; j < n_; ++j) {
+    const auto len = static_cast<Eigen::Index>(j + 1);
+    Eigen::Map<Vector>(c_.data() + column_start(j), len).noalias() +=
+        X.topRows(len) * Y.row(static_cast<Eigen::Index>(j)).transpose();
+  }
+}
+
+Innovation StochasticMap::innovation(const Constraint& c, Linearization linearization) const {
+  const std::vector<Involved> blocks = involved(c.entries, "innovation");
+  if (!c.r) throw std::invalid_argument("innovation: the constraint has no model r");
+  int k = 0;
+  for (const Involved& b : blocks) k += b.dim;
+  check_covariance(c.noise, c.rows, "innovation: C(v)");
+  std::vector<const Value*> x;
+  std::vector<const Value*> x_first;
+  for (const EntryId id : c.entries) {
+    x.push_back(&entry(id, "innovation").value);
+    x_first.push_back(&entry(id, "innovation").first);
+  }
+  Innovation out;
+  Vector r(c.rows);
+  out.H.resize(c.rows, k);
+  if (linearization == Linearization::kFirstEstimate) {
+    Vector unused(c.rows);
+    c.r(x, &r, nullptr);
+    c.r(x_first, &unused, &out.H);
+  } else {
+    c.r(x, &r, &out.H);
+  }
+  if (r.size() != c.rows || out.H.rows() != c.rows || out.H.cols() != k) {
+    throw std::invalid_argument("innovation: the model returned the wrong sizes");
+  }
+  if (!r.allFinite() || !out.H.allFinite()) {
+    throw std::invalid_argument(
+        "innovation: the model gave a non-finite residual or Jacobian (NaN in the "
+        "measurement?)");
+  }
+  out.nu = -r;
+  out.S = symmetrized(out.H * joint(blocks) * out.H.transpose() + c.noise);
+  const Eigen::LLT<Matrix> llt = factor_innovation(out.S, "innovation");
+  out.nis = out.nu.dot(llt.solve(out.nu));
+  return out;
+}
+
+UpdateReport StochasticMap::constrain(const Constraint& c, const UpdateOptions& options) {
+  const char* what = "constrain";
+  if (options.max_iterations < 1) {
+    throw std::invalid_argument("constrain: max_iterations must be at least 1");
+  }
+  if (!(options.gate_probability >= 0.0 && options.gate_probability < 1.0)) {
+    throw std::invalid_argument("constrain: gate_probability must be in [0, 1)");
+  }
+  if (!c.r) throw std::invalid_argument("constrain: the constraint has no model r");
+  if (c.rows <= 0) throw std::invalid_argument("constrain: the constraint has no rows");
+  const std::vector<Involved> blocks = involved(c.entries, what);
+  const int m = c.rows;
+  int k = 0;
+  for (const Involved& b : blocks) k += b.dim;
+  check_covariance(c.noise, m, "constrain: C(v)");
+
+  std::vector<const Entry*> es;
+  for (const EntryId id : c.entries) es.push_back(&entry(id, what));
+
+  // The prior's column blocks C(:, b), read once; every iteration uses the prior C.
+  std::vector<Matrix> columns;
+  columns.reserve(blocks.size());
+  for (const Involved& b : blocks) columns.push_back(gather(b.offset, b.dim));
+
+  // Evaluates r at the involved values `x` and H at `x` (or at the first estimates).
+  const auto evaluate = [&](const std::vector<Value>& x, Vector* r, Matrix* H) {
+    std::vector<const Value*> xp;
+    for (const Value& v : x) xp.push_back(&v);
+    r->resize(m);
+    H->resize(m, k);
+    if (options.linearization == Linearization::kFirstEstimate) {
+      std::vector<const Value*> fp;
+      for (const Entry* e : es) fp.push_back(&e->first);
+      Vector unused(m);
+      c.r(xp, r, nullptr);
+      c.r(fp, &unused, H);
+    } else {
+      c.r(xp, r, H);
+    }
+    if (r->size() != m || H->rows() != m || H->cols() != k) {
+      throw std::invalid_argument("constrain: the model returned the wrong sizes");
+    }
+    if (!r->allFinite() || !H->allFinite()) {
+      throw std::invalid_argument(
+          "constrain: the model gave a non-finite residual or Jacobian (NaN in the "
+          "measurement?)");
+    }
+  };
+  // P = C Hᵀ (n×m) from the involved column blocks only; S = H P_involved + C(v).
+  const auto gain_terms = [&](const Matrix& H, Matrix* P, Matrix* S) {
+    P->setZero(static_cast<Eigen::Index>(n_), m);
+    Matrix HP(m, m);
+    HP.setZero();
+    int col = 0;
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+      P->noalias() += columns[b] * H.middleCols(col, blocks[b].dim).transpose();
+      col += blocks[b].dim;
+    }
+    col = 0;
+    for (const Involved& b : blocks) {
+      HP.noalias() += H.middleCols(col, b.dim) * P->middleRows(b.offset, b.dim);
+      col += b.dim;
+    }
+    *S = symmetrized(HP + c.noise);
+  };
+
+  std::vector<Value> x0;
+  for (const Entry* e : es) x0.push_back(e->value);
+  Vector r;
+  Matrix H;
+  Matrix P;
+  Matrix S;
+  evaluate(x0, &r, &H);
+  gain_terms(H, &P, &S);
+  Eigen::LLT<Matrix> llt = factor_innovation(S, what);
+
+  UpdateReport report;
+  report.innovation = -r;
+  report.innovation_covariance = S;
+  report.nis = report.innovation.dot(llt.solve(report.innovation));
+  if (options.gate_probability > 0.0) {
+    report.gate_threshold = chi_square_quantile(options.gate_probability, m);
+    if (!(report.nis <= report.gate_threshold)) {
+      report.accepted = false;
+      report.residual_after = r;
+      ++rejected_;
+      return report;
+    }
+  }
+
+  // Iterated EKF as printed in §4.2.3: x_{i+1} = x⁻ + K_i [z − h(x_i) − H_i (x⁻ − x_i)],
+  // K_i = C⁻ H_iᵀ (H_i C⁻ H_iᵀ + C(v))⁻¹, with x_i = x⁻ ⊞ δ_i. One pass is the EKF, eq. 16.
+  Vector delta = Vector::Zero(static_cast<Eigen::Index>(n_));
+  std::vector<Value> xi = x0;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    if (it > 0) {
+      for (std::size_t b = 0; b < blocks.size(); ++b) {
+        xi[b] = plus_value(es[b]->kind, x0[b], delta.data() + blocks[b].offset);
+      }
+      evaluate(xi, &r, &H);
+      gain_terms(H, &P, &S);
+      llt = factor_innovation(S, what);
+    }
+    Vector nu = -r;
+    int col = 0;
+    for (const Involved& b : blocks) {
+      nu.noalias() += H.middleCols(col, b.dim) * delta.segment(b.offset, b.dim);
+      col += b.dim;
+    }
+    Vector next = P * llt.solve(nu);
+    report.last_step = (next - delta).lpNorm<Eigen::Infinity>();
+    delta.swap(next);
+    report.iterations = it + 1;
+    if (!std::isfinite(report.last_step)) {
+      throw std::domain_error("constrain: the update diverged (non-finite step)");
+    }
+    if (report.last_step <= options.step_tolerance) break;
+  }
+
+  // New values of every entry, and r at the new values, before anything is written.
+  std::vector<Value> values;
+  values.reserve(entries_.size());
+  for (const Entry& e : entries_)
+    values.push_back(plus_value(e.kind, e.value, delta.data() + e.offset));
+  {
+    std::vector<const Value*> xp;
+    for (std::size_t b = 0; b < blocks.size(); ++b) xp.push_back(&values[index_.at(c.entries[b])]);
+    report.residual_after.resize(m);
+    c.r(xp, &report.residual_after, nullptr);
+  }
+
+  // Covariance once at the end, with the last K and H: C⁺ = C⁻ − K H C⁻ = C⁻ − W Wᵀ,
+  // W = P L⁻ᵀ with S = L Lᵀ; or the Joseph form, C⁻ − P Kᵀ − K Pᵀ + K S Kᵀ.
+  Matrix X;
+  Matrix Y;
+  if (options.joseph) {
+    const Matrix K = llt.solve(P.transpose()).transpose();
+    X.resize(static_cast<Eigen::Index>(n_), 2 * m);
+    Y.resize(static_cast<Eigen::Index>(n_), 2 * m);
+    X << K * S - P, -K;
+    Y << K, P;
+  } else {
+    Y = P;
+    llt.matrixU().solveInPlace<Eigen::OnTheRight>(Y);
+    X = -Y;
+  }
+
+  // Commit: nothing below allocates or throws.
+  update_upper(X, Y);
+  for (std::size_t i = 0; i < entries_.size(); ++i) entries_[i].value = values[i];
+  report.accepted = true;
+  ++accepted_;
+  return report;
+}
+
+}  // namespace smap::stochastic_map

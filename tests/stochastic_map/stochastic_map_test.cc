@@ -1,0 +1,650 @@
+#include "stochastic_map/stochastic_map.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "geometry/errors2.h"
+#include "geometry/pose2.h"
+#include "map_testing.h"
+#include "stochastic_map/models.h"
+
+namespace smap::stochastic_map {
+namespace {
+
+namespace g = geometry;
+using testing::random_map;
+using testing::random_spd;
+using testing::Snapshot;
+using testing::state_of;
+
+double max_abs(const Matrix& M) { return M.size() == 0 ? 0.0 : M.cwiseAbs().maxCoeff(); }
+
+// ---------------------------------------------------------------------------------------
+// Representation and Case I
+
+TEST(StochasticMap, CaseIaAddsAnIndependentEntry) {
+  std::mt19937 rng(1);
+  StochasticMap map = random_map(rng, 3, 2);
+  const Matrix before = map.covariance();
+  const Matrix C = random_spd(rng, 2, 0.1, 1.0);
+  map.add_object(77, EntryKind::kPoint2, Value(Eigen::Vector2d(4.0, -2.0)), C);
+  ASSERT_EQ(map.dimension(), static_cast<std::size_t>(before.rows() + 2));
+  EXPECT_EQ(map.offset(77), static_cast<std::size_t>(before.rows()));
+  EXPECT_EQ(map.mean(77), Eigen::Vector2d(4.0, -2.0));
+  const Matrix after = map.covariance();
+  // eq. 13: A = C(x_new), B = 0, and the old map untouched.
+  EXPECT_LE(max_abs(after.bottomRightCorner(2, 2) - C), 1e-15);
+  EXPECT_EQ(max_abs(after.topRightCorner(before.rows(), 2)), 0.0);
+  EXPECT_EQ(after.topLeftCorner(before.rows(), before.cols()), before);
+}
+
+TEST(StochasticMap, CaseIbMatchesEquation14AndTouchesOnlyTheNewRowAndColumn) {
+  std::mt19937 rng(2);
+  StochasticMap map = random_map(rng, 4, 3);
+  const Matrix C = map.covariance();
+  const Eigen::Index n = C.rows();
+  const g::Pose2d z(1.5, -0.4, 0.7);
+  const Matrix Cz = random_spd(rng, 3, 0.01, 0.1);
+  map.add_object(50, compounded_pose(2, z, Cz));
+
+  g::Mat3<double> J1;
+  g::Mat3<double> J2;
+  const g::Pose2d expect = g::compose(g::Pose2d(map.mean(2)), z, &J1, &J2);
+  Matrix Gx = Matrix::Zero(3, n);
+  Gx.middleCols(static_cast<Eigen::Index>(map.offset(2)), 3) = J1;
+  const Matrix A = Gx * C * Gx.transpose() + J2 * Cz * J2.transpose();
+  const Matrix B = Gx * C;
+
+  const Matrix after = map.covariance();
+  EXPECT_LE((g::Pose2d(map.mean(50)) - expect).norm(), 1e-15);
+  EXPECT_LE(max_abs(after.bottomRightCorner(3, 3) - A), 1e-14);
+  EXPECT_LE(max_abs(after.bottomLeftCorner(3, n) - B), 1e-14);
+  EXPECT_EQ(after.topLeftCorner(n, n), C);  // bit for bit
+}
+
+TEST(StochasticMap, CapacityGrowsGeometrically) {
+  StochasticMap map;
+  map.add_object(0, EntryKind::kPose2, Value(Eigen::Vector3d::Zero()), Matrix::Zero(3, 3));
+  int reallocations = 0;
+  std::size_t capacity = map.capacity();
+  for (int i = 1; i < 2000; ++i) {
+    map.add_object(
+        i, compounded_pose(i - 1, g::Pose2d(1.0, 0.0, 0.01), 0.01 * Matrix::Identity(3, 3)));
+    if (map.capacity() != capacity) {
+      ++reallocations;
+      capacity = map.capacity();
+    }
+    ASSERT_GE(map.capacity(), map.dimension());
+  }
+  // 6000 dimensions, 18 million numbers: growth by doubling the buffer means about
+  // log2(18e6) ≈ 24 reallocations, never one per entry.
+  EXPECT_LE(reallocations, 30);
+
+  StochasticMap reserved;
+  reserved.reserve(600);
+  const std::size_t cap = reserved.capacity();
+  EXPECT_GE(cap, 600u);
+  reserved.add_object(0, EntryKind::kPose2, Value(Eigen::Vector3d::Zero()), Matrix::Zero(3, 3));
+  for (int i = 1; i < 200; ++i) {
+    reserved.add_object(
+        i, compounded_pose(i - 1, g::Pose2d(1.0, 0.0, 0.01), 0.01 * Matrix::Identity(3, 3)));
+  }
+  EXPECT_EQ(reserved.capacity(), cap);
+}
+
+// ---------------------------------------------------------------------------------------
+// Moving, §4.1
+
+TEST(StochasticMap, MoveMatchesEquations10To12OnItsRowAndColumnOnly) {
+  std::mt19937 rng(3);
+  StochasticMap map = random_map(rng, 5, 4);
+  const Matrix C = map.covariance();
+  const Eigen::Index n = C.rows();
+  const EntryId R = 3;
+  const auto o = static_cast<Eigen::Index>(map.offset(R));
+  const g::Pose2d y(0.8, 0.1, -0.3);
+  const Matrix Cy = random_spd(rng, 3, 0.001, 0.05);
+  g::Mat3<double> J1;
+  g::Mat3<double> J2;
+  const g::Pose2d x_new = g::compose(g::Pose2d(map.mean(R)), y, &J1, &J2);
+  map.move(R, compounding(y, Cy));
+
+  // Dense F C Fᵀ + F_y C(y) F_yᵀ with F = I except the R block.
+  Matrix F = Matrix::Identity(n, n);
+  F.block(o, o, 3, 3) = J1;
+  Matrix Fy = Matrix::Zero(n, 3);
+  Fy.middleRows(o, 3) = J2;
+  const Matrix expect = F * C * F.transpose() + Fy * Cy * Fy.transpose();
+  const Matrix after = map.covariance();
+  EXPECT_LE(max_abs(after - expect), 1e-14);
+  EXPECT_LE((g::Pose2d(map.mean(R)) - x_new).norm(), 1e-15);
+  // Outside row and column R nothing changed, bit for bit.
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const bool in_r = (i >= o && i < o + 3) || (j >= o && j < o + 3);
+      if (!in_r) {
+        ASSERT_EQ(after(i, j), C(i, j)) << i << "," << j;
+      }
+    }
+  }
+  EXPECT_EQ(map.first_estimate(R), map.mean(R));
+}
+
+TEST(StochasticMap, FirstEstimateMoveUsesTheEndpointJacobian) {
+  std::mt19937 rng(4);
+  StochasticMap map = random_map(rng, 3, 2, 5);
+  const EntryId R = 1;
+  const Value first = map.first_estimate(R);
+  ASSERT_NE(first, map.mean(R));  // the updates moved the estimate away from the first one
+  const Matrix C = map.covariance();
+  const g::Pose2d y(1.0, 0.2, 0.1);
+  const Matrix Cy = 0.01 * Matrix::Identity(3, 3);
+  g::Mat3<double> J1;
+  g::Mat3<double> J2;
+  const g::Pose2d x_new = g::compose(g::Pose2d(map.mean(R)), y, &J1, &J2);
+  map.move(R, compounding(y, Cy), Linearization::kFirstEstimate);
+  // F_x = [[1, 0, −(y' − y_first)], [0, 1, x' − x_first], [0, 0, 1]].
+  Matrix Fx = Matrix::Identity(3, 3);
+  Fx(0, 2) = -(x_new(1) - first(1));
+  Fx(1, 2) = x_new(0) - first(0);
+  const auto o = static_cast<Eigen::Index>(map.offset(R));
+  const Matrix expect_cross = Fx * C.middleRows(o, 3);
+  const Matrix after = map.covariance();
+  for (Eigen::Index j = 0; j < C.cols(); ++j) {
+    if (j >= o && j < o + 3) continue;
+    EXPECT_LE((after.block(o, j, 3, 1) - expect_cross.col(j)).norm(), 1e-14);
+  }
+  const Matrix A = Fx * C.block(o, o, 3, 3) * Fx.transpose() + J2 * Cy * J2.transpose();
+  EXPECT_LE(max_abs(after.block(o, o, 3, 3) - A), 1e-14);
+}
+
+// ---------------------------------------------------------------------------------------
+// Case II, eqs. 15-16 and §4.2.3
+
+// The EKF update written densely from eq. 16.
+struct DenseUpdate {
+  Vector x;
+  Matrix C;
+};
+DenseUpdate dense_ekf(const StochasticMap& map, const Constraint& c, bool first = false) {
+  Vector r;
+  const Matrix H = testing::dense_jacobian(map, c, &r, first);
+  const Matrix C = map.covariance();
+  const Matrix S = H * C * H.transpose() + c.noise;
+  const Matrix K = C * H.transpose() * S.inverse();
+  return {state_of(map) + K * (-r), C - K * H * C};
+}
+
+TEST(StochasticMap, EkfUpdateMatchesDenseEquation16) {
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 5; ++trial) {
+    StochasticMap map = random_map(rng, 6, 5);
+    const Constraint c =
+        (trial % 2 == 0)
+            ? relative_pose(1, 4, g::Pose2d(0.5, 0.2, 0.1), random_spd(rng, 3, 0.001, 0.02))
+            : pose_point(2, 1003, g::Point2d(0.3, -0.5), random_spd(rng, 2, 0.001, 0.02));
+    const DenseUpdate expect = dense_ekf(map, c);
+    const UpdateReport report = map.constrain(c);
+    EXPECT_TRUE(report.accepted);
+    EXPECT_EQ(report.iterations, 1);
+    EXPECT_LE(testing::state_difference(map, state_of(map), expect.x).lpNorm<Eigen::Infinity>(),
+              1e-12);
+    EXPECT_LE(max_abs(map.covariance() - expect.C), 1e-13);
+  }
+}
+
+TEST(StochasticMap, ReportsInnovationAndNis) {
+  std::mt19937 rng(6);
+  StochasticMap map = random_map(rng, 4, 2);
+  const Matrix Cv = random_spd(rng, 3, 0.001, 0.02);
+  const Constraint c = sensed_pose(0, 3, g::Pose2d(1.0, 2.0, 0.3), Cv);
+  Vector r;
+  const Matrix H = testing::dense_jacobian(map, c, &r);
+  const Matrix S = H * map.covariance() * H.transpose() + Cv;
+  const Innovation pre = map.innovation(c);
+  const UpdateReport report = map.constrain(c);
+  EXPECT_LE((report.innovation + r).norm(), 1e-15);
+  EXPECT_LE(max_abs(report.innovation_covariance - S), 1e-14);
+  const double nis = r.dot(S.inverse() * r);
+  EXPECT_NEAR(report.nis, nis, 1e-10 * nis);
+  EXPECT_NEAR(pre.nis, nis, 1e-10 * nis);
+}
+
+TEST(StochasticMap, JosephFormEqualsTheStandardForm) {
+  std::mt19937 rng(7);
+  StochasticMap a = random_map(rng, 5, 5);
+  StochasticMap b = a;
+  const Constraint c =
+      relative_pose(0, 4, g::Pose2d(0.1, 0.5, -0.2), random_spd(rng, 3, 1e-3, 1e-2));
+  UpdateOptions joseph;
+  joseph.joseph = true;
+  a.constrain(c);
+  b.constrain(c, joseph);
+  EXPECT_LE(max_abs(a.covariance() - b.covariance()), 1e-13);
+  EXPECT_LE((state_of(a) - state_of(b)).norm(), 1e-14);
+}
+
+TEST(StochasticMap, FirstEstimateJacobiansLinearizeAtTheFirstEstimates) {
+  std::mt19937 rng(8);
+  StochasticMap map = random_map(rng, 5, 4, 8);
+  const Constraint c = pose_point(3, 1001, g::Point2d(0.4, 0.6), random_spd(rng, 2, 1e-3, 1e-2));
+  ASSERT_NE(map.first_estimate(3), map.mean(3));
+  const DenseUpdate expect = dense_ekf(map, c, /*first=*/true);
+  UpdateOptions fej;
+  fej.linearization = Linearization::kFirstEstimate;
+  map.constrain(c, fej);
+  EXPECT_LE(testing::state_difference(map, state_of(map), expect.x).lpNorm<Eigen::Infinity>(),
+            1e-12);
+  EXPECT_LE(max_abs(map.covariance() - expect.C), 1e-13);
+}
+
+// The iterated EKF exactly as printed in §4.2.3, densely: the original z and the prior
+// mean and covariance in every iteration, the covariance once at the end.
+DenseUpdate dense_iekf(const StochasticMap& prior, const Constraint& c, int max_it, double tol,
+                       int* iterations) {
+  StochasticMap at = prior;  // holds x_i for evaluating h and H
+  const Vector x0 = state_of(prior);
+  const Matrix C0 = prior.covariance();
+  Vector delta = Vector::Zero(x0.size());  // x_i − x⁻ in the tangent
+  Matrix K;
+  Matrix H;
+  for (int it = 0; it < max_it; ++it) {
+    Vector r;
+    H = testing::dense_jacobian(at, c, &r);
+    const Matrix S = H * C0 * H.transpose() + c.noise;
+    K = C0 * H.transpose() * S.inverse();
+    const Vector next = K * (-r - H * (-delta));
+    const double step = (next - delta).lpNorm<Eigen::Infinity>();
+    delta = next;
+    *iterations = it + 1;
+    // x_{i+1} = x⁻ ⊞ δ_{i+1}: a map holding those means evaluates h and H there.
+    at = StochasticMap();
+    for (const EntryId id : prior.ids()) {
+      const auto o = static_cast<Eigen::Index>(prior.offset(id));
+      const int d = tangent_size(prior.kind(id));
+      Value nv = prior.mean(id) + delta.segment(o, d);
+      if (prior.kind(id) == EntryKind::kPose2) nv(2) = g::wrap_angle(nv(2));
+      at.add_object(id, prior.kind(id), nv, Matrix::Identity(d, d));
+    }
+    if (step <= tol) break;
+  }
+  Vector x = x0 + delta;
+  return {x, C0 - K * H * C0};
+}
+
+TEST(StochasticMap, IteratedEkfIsThePrintedIteration) {
+  std::mt19937 rng(9);
+  StochasticMap map = random_map(rng, 5, 3);
+  // A strongly nonlinear case: a large heading innovation on a precise sensor.
+  const Relationship y = map.relation(0, 4);
+  const Constraint c =
+      sensed_pose(0, 4, g::Pose2d(y.mean(0) + 0.3, y.mean(1) - 0.2, y.mean(2) + 0.4),
+                  1e-4 * Matrix::Identity(3, 3));
+  int iterations = 0;
+  const DenseUpdate expect = dense_iekf(map, c, 20, 1e-12, &iterations);
+  UpdateOptions iekf;
+  iekf.max_iterations = 20;
+  iekf.step_tolerance = 1e-12;
+  StochasticMap ekf = map;
+  const UpdateReport r_ekf = ekf.constrain(c);
+  const UpdateReport report = map.constrain(c, iekf);
+  EXPECT_EQ(report.iterations, iterations);
+  EXPECT_GT(report.iterations, 2);
+  EXPECT_LE(report.last_step, 1e-12);
+  EXPECT_LE(testing::state_difference(map, state_of(map), expect.x).lpNorm<Eigen::Infinity>(),
+            1e-10);
+  EXPECT_LE(max_abs(map.covariance() - expect.C), 1e-10);
+  // Iterating reduces the residual of the constraint left after the update.
+  EXPECT_LT(report.residual_after.norm(), r_ekf.residual_after.norm());
+}
+
+TEST(StochasticMap, OneIterationOfTheIteratedEkfIsTheEkf) {
+  std::mt19937 rng(10);
+  StochasticMap a = random_map(rng, 4, 3);
+  StochasticMap b = a;
+  const Constraint c = sensed_pose(1, 2, g::Pose2d(0.3, 0.3, 0.3), 0.01 * Matrix::Identity(3, 3));
+  UpdateOptions one;
+  one.max_iterations = 1;
+  a.constrain(c);
+  b.constrain(c, one);
+  EXPECT_EQ(Snapshot(a), Snapshot(b));
+}
+
+// ---------------------------------------------------------------------------------------
+// The linear-Gaussian check: 2-D points with relative-position measurements. The filter
+// then is the exact Kalman filter, whose final mean and covariance are the batch
+// weighted-least-squares solution and its inverse information.
+
+struct Offset {  // r = (p_b − p_a) − z
+  Eigen::Vector2d z;
+  template <typename T>
+  void operator()(const T* a, const T* b, T* r) const {
+    r[0] = b[0] - a[0] - T(z(0));
+    r[1] = b[1] - a[1] - T(z(1));
+  }
+};
+struct Displace {  // p_new = p + z
+  template <typename T>
+  void operator()(const T* p, const T* z, T* out) const {
+    out[0] = p[0] + z[0];
+    out[1] = p[1] + z[1];
+  }
+};
+
+TEST(StochasticMap, LinearGaussianFilterEqualsBatchLeastSquares) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const int N = 12;
+  std::vector<Eigen::Vector2d> truth(N);
+  for (int i = 0; i < N; ++i) truth[i] = Eigen::Vector2d(i + 0.3 * noise(rng), 0.5 * noise(rng));
+  struct Meas {
+    int a, b;
+    Eigen::Vector2d z;
+    Matrix R;
+  };
+  std::vector<Meas> meas;
+  // A tree (each point measured from an earlier one), then loops.
+  for (int j = 1; j < N; ++j) {
+    std::uniform_int_distribution<int> parent(0, j - 1);
+    meas.push_back({parent(rng), j, {}, random_spd(rng, 2, 0.01, 0.2)});
+  }
+  for (int k = 0; k < 25; ++k) {
+    std::uniform_int_distribution<int> any(0, N - 1);
+    int a = any(rng);
+    int b = any(rng);
+    if (a == b) b = (a + 3) % N;
+    meas.push_back({a, b, {}, random_spd(rng, 2, 0.01, 0.2)});
+  }
+  for (Meas& m : meas) {
+    const Eigen::LLT<Matrix> L(m.R);
+    m.z = truth[m.b] - truth[m.a] + Matrix(L.matrixL()) * Eigen::Vector2d(noise(rng), noise(rng));
+  }
+  const Eigen::Vector2d prior_mean(0.1, -0.2);
+  const Matrix prior_cov = random_spd(rng, 2, 0.05, 0.3);
+
+  // Filter: Case I-a for p_0, Case I-b for the tree, Case II for the loops.
+  StochasticMap map;
+  map.add_object(0, EntryKind::kPoint2, Value(prior_mean), prior_cov);
+  for (std::size_t k = 0; k < meas.size(); ++k) {
+    const Meas& m = meas[k];
+    if (k < static_cast<std::size_t>(N - 1)) {
+      map.add_object(m.b, autodiff_entry<EntryKind::kPoint2, 2, EntryKind::kPoint2>(
+                              {m.a}, Displace{}, Eigen::Vector2d(m.z), m.R));
+    } else {
+      map.constrain(autodiff_constraint<2, EntryKind::kPoint2, EntryKind::kPoint2>(
+          {m.a, m.b}, Offset{m.z}, m.R));
+    }
+  }
+
+  // Batch: minimise |p_0 − μ|²_{P⁻¹} + Σ |p_b − p_a − z|²_{R⁻¹}, a dense normal equation.
+  Matrix Lambda = Matrix::Zero(2 * N, 2 * N);
+  Vector eta = Vector::Zero(2 * N);
+  const Matrix P_inv = prior_cov.inverse();
+  Lambda.topLeftCorner(2, 2) += P_inv;
+  eta.head(2) += P_inv * prior_mean;
+  for (const Meas& m : meas) {
+    Matrix A = Matrix::Zero(2, 2 * N);
+    A.middleCols(2 * m.a, 2) = -Matrix::Identity(2, 2);
+    A.middleCols(2 * m.b, 2) = Matrix::Identity(2, 2);
+    const Matrix W = m.R.inverse();
+    Lambda += A.transpose() * W * A;
+    eta += A.transpose() * W * m.z;
+  }
+  const Eigen::LDLT<Matrix> ldlt(Lambda);
+  const Vector x_batch = ldlt.solve(eta);
+  const Matrix C_batch = ldlt.solve(Matrix::Identity(2 * N, 2 * N));
+
+  // Entries are in creation order 0..N-1 here, as the batch's unknowns.
+  Vector x_filter(2 * N);
+  Matrix C_filter(2 * N, 2 * N);
+  for (int i = 0; i < N; ++i) {
+    x_filter.segment(2 * i, 2) = map.mean(i);
+    for (int j = 0; j < N; ++j) C_filter.block(2 * i, 2 * j, 2, 2) = map.covariance(i, j);
+  }
+  EXPECT_LE((x_filter - x_batch).lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LE(max_abs(C_filter - C_batch), 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------
+// The tree check: a pose chain without loop closures.
+
+TEST(StochasticMap, TreeEqualsComposedOdometryAndChainPropagation) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int K = 30;
+  StochasticMap map;
+  map.add_object(0, EntryKind::kPose2, Value(Eigen::Vector3d::Zero()), Matrix::Zero(3, 3));
+  std::vector<g::Pose2d> z(K);
+  std::vector<Matrix> Cr(K);
+  for (int k = 1; k < K; ++k) {
+    z[k] = g::Pose2d(1.0 + 0.2 * u(rng), 0.3 * u(rng), 0.6 * u(rng));
+    Cr[k] = random_spd(rng, 3, 1e-4, 1e-2);
+    map.add_object(k, relative_pose_entry(k - 1, z[k], Cr[k]));
+  }
+  // Means: x_k = x_{k−1} ⊕ z_k. Covariance: the joint Jacobian G of all poses w.r.t. the
+  // odometry errors r_1..r_K (x_k = x_{k−1} ⊕ (z_k ⊕ r_k)) by the chain rule, C = G C(r) Gᵀ.
+  std::vector<g::Pose2d> x(K);
+  x[0].setZero();
+  Matrix G = Matrix::Zero(3 * K, 3 * K);
+  Matrix Crr = Matrix::Zero(3 * K, 3 * K);
+  for (int k = 1; k < K; ++k) {
+    g::Mat3<double> J1;
+    g::Mat3<double> J2;
+    x[k] = g::compose(x[k - 1], z[k], &J1, &J2);
+    g::Mat3<double> D = g::Mat3<double>::Identity();
+    D.topLeftCorner<2, 2>() = g::rotation2(z[k](2));
+    G.middleRows(3 * k, 3) = J1 * G.middleRows(3 * (k - 1), 3);
+    G.block(3 * k, 3 * k, 3, 3) = J2 * D;
+    Crr.block(3 * k, 3 * k, 3, 3) = Cr[k];
+  }
+  const Matrix expect = G * Crr * G.transpose();
+  for (int k = 0; k < K; ++k) {
+    EXPECT_LE((g::Pose2d(map.mean(k)) - x[k]).norm(), 1e-12) << k;
+  }
+  EXPECT_LE(max_abs(map.covariance() - expect), 1e-12 * std::max(1.0, max_abs(expect)));
+}
+
+// ---------------------------------------------------------------------------------------
+// Symmetry and positive semi-definiteness under many updates
+
+TEST(StochasticMap, TenThousandRandomUpdatesKeepTheCovariancePositiveSemiDefinite) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int poses = 250;
+  const int points = 250;
+  StochasticMap map = random_map(rng, poses, points, 0);
+  std::uniform_int_distribution<int> any_pose(0, poses - 1);
+  std::uniform_int_distribution<int> any_point(0, points - 1);
+  int accepted = 0;
+  for (int k = 0; k < 10000; ++k) {
+    const int a = any_pose(rng);
+    if (k % 2 == 0) {
+      int b = any_pose(rng);
+      if (a == b) b = (a + 1) % poses;
+      const Relationship y = map.relation(a, b);
+      const g::Pose2d z(y.mean(0) + 0.05 * u(rng), y.mean(1) + 0.05 * u(rng),
+                        y.mean(2) + 0.02 * u(rng));
+      accepted += map.constrain(sensed_pose(a, b, z, random_spd(rng, 3, 1e-4, 1e-2))).accepted;
+    } else {
+      const EntryId l = 1000 + any_point(rng);
+      const Relationship y = map.relation(a, l);
+      const g::Point2d z(y.mean(0) + 0.05 * u(rng), y.mean(1) + 0.05 * u(rng));
+      accepted += map.constrain(pose_point(a, l, z, random_spd(rng, 2, 1e-4, 1e-2))).accepted;
+    }
+  }
+  EXPECT_EQ(accepted, 10000);
+  // Symmetry holds by construction (one stored triangle); definiteness must be earned.
+  const Matrix C = map.covariance();
+  const Eigen::SelfAdjointEigenSolver<Matrix> eig(C, Eigen::EigenvaluesOnly);
+  const double lo = eig.eigenvalues().minCoeff();
+  const double hi = eig.eigenvalues().maxCoeff();
+  EXPECT_GT(hi, 0.0);
+  EXPECT_GE(lo, -1e-9 * hi) << "smallest " << lo << ", largest " << hi;
+}
+
+// ---------------------------------------------------------------------------------------
+// Reading the map, §3.2.4
+
+TEST(StochasticMap, RelationIsTailToTailWithTheCrossCovariance) {
+  std::mt19937 rng(14);
+  StochasticMap map = random_map(rng, 4, 3);
+  g::Mat3<double> J1;
+  g::Mat3<double> J2;
+  const g::Pose2d y = g::tail_to_tail(g::Pose2d(map.mean(1)), g::Pose2d(map.mean(3)), &J1, &J2);
+  Matrix joint(6, 6);
+  joint << map.covariance(1), map.covariance(1, 3), map.covariance(3, 1), map.covariance(3);
+  Matrix J(3, 6);
+  J << J1, J2;
+  const Relationship rel = map.relation(1, 3);
+  EXPECT_LE((g::Pose2d(rel.mean) - y).norm(), 1e-15);
+  EXPECT_LE(max_abs(rel.covariance - J * joint * J.transpose()), 1e-15);
+  // The cross-covariance matters: without it the covariance is different.
+  Matrix independent = joint;
+  independent.topRightCorner(3, 3).setZero();
+  independent.bottomLeftCorner(3, 3).setZero();
+  EXPECT_GT(max_abs(rel.covariance - J * independent * J.transpose()), 1e-6);
+
+  const Relationship point = map.relation(2, 1001);
+  g::Mat23<double> P1;
+  g::Mat2<double> P2;
+  const g::Point2d p =
+      g::transform_to(g::Pose2d(map.mean(2)), g::Point2d(map.mean(1001)), &P1, &P2);
+  Matrix Jp(2, 5);
+  Jp << P1, P2;
+  Matrix jp(5, 5);
+  jp << map.covariance(2), map.covariance(2, 1001), map.covariance(1001, 2), map.covariance(1001);
+  EXPECT_LE((point.mean - p).norm(), 1e-15);
+  EXPECT_LE(max_abs(point.covariance - Jp * jp * Jp.transpose()), 1e-15);
+
+  const std::vector<SeenEntry> view = map.view_from(2);
+  EXPECT_EQ(view.size(), map.size() - 1);
+  for (const SeenEntry& s : view) {
+    const Relationship r = map.relation(2, s.id);
+    EXPECT_EQ(s.relation.mean, r.mean);
+    EXPECT_EQ(s.relation.covariance, r.covariance);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Bad input: a clear error and the map exactly as before
+
+struct Gap {  // r = (x_b − x_a) − 0.5
+  template <typename T>
+  void operator()(const T* a, const T* b, T* r) const {
+    r[0] = b[0] - a[0] - T(0.5);
+  }
+};
+
+TEST(StochasticMap, BadInputThrowsAndLeavesTheMapExactlyAsItWas) {
+  std::mt19937 rng(15);
+  StochasticMap map = random_map(rng, 4, 3);
+  const Snapshot before(map);
+  const Matrix C3 = 0.01 * Matrix::Identity(3, 3);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  // Unknown ids.
+  EXPECT_THROW(map.constrain(relative_pose(0, 99, g::Pose2d(1, 0, 0), C3)), std::invalid_argument);
+  EXPECT_THROW(map.add_object(60, compounded_pose(99, g::Pose2d(1, 0, 0), C3)),
+               std::invalid_argument);
+  EXPECT_THROW(map.move(99, compounding(g::Pose2d(1, 0, 0), C3)), std::invalid_argument);
+  EXPECT_THROW(map.covariance(99), std::invalid_argument);
+  // NaN in a measurement, a mean, a noise matrix.
+  EXPECT_THROW(map.constrain(relative_pose(0, 1, g::Pose2d(nan, 0, 0), C3)), std::invalid_argument);
+  EXPECT_THROW(
+      map.constrain(pose_point(0, 1001, g::Point2d(0, nan), 0.01 * Matrix::Identity(2, 2))),
+      std::invalid_argument);
+  Matrix C3nan = C3;
+  C3nan(1, 1) = nan;
+  EXPECT_THROW(map.constrain(relative_pose(0, 1, g::Pose2d(1, 0, 0), C3nan)),
+               std::invalid_argument);
+  EXPECT_THROW(map.move(1, compounding(g::Pose2d(nan, 0, 0), C3)), std::invalid_argument);
+  EXPECT_THROW(map.add_object(61, compounded_pose(1, g::Pose2d(1, nan, 0), C3)),
+               std::invalid_argument);
+  EXPECT_THROW(map.add_object(62, EntryKind::kPoint2, Value(Eigen::Vector2d(nan, 0)),
+                              Matrix::Identity(2, 2)),
+               std::invalid_argument);
+  // A noise that is not a covariance; sizes that do not fit; duplicate ids.
+  EXPECT_THROW(map.constrain(relative_pose(0, 1, g::Pose2d(1, 0, 0), -C3)), std::invalid_argument);
+  EXPECT_THROW(map.constrain(relative_pose(0, 1, g::Pose2d(1, 0, 0), Matrix::Identity(2, 2))),
+               std::invalid_argument);
+  EXPECT_THROW(map.constrain(relative_pose(1, 1, g::Pose2d(1, 0, 0), C3)), std::invalid_argument);
+  EXPECT_THROW(map.add_object(1, EntryKind::kPose2, Value(Eigen::Vector3d::Zero()), C3),
+               std::invalid_argument);
+  EXPECT_THROW(
+      map.add_object(63, EntryKind::kPose3, Value(Vector::Zero(7)), Matrix::Identity(6, 6)),
+      std::invalid_argument);
+
+  // A non-positive-definite innovation covariance: an exact constraint on entries
+  // known exactly (Case I-a with zero covariance).
+  map.add_object(70, EntryKind::kPoint2, Value(Eigen::Vector2d(1, 1)), Matrix::Zero(2, 2));
+  map.add_object(71, EntryKind::kPoint2, Value(Eigen::Vector2d(2, 1)), Matrix::Zero(2, 2));
+  const Snapshot with_exact(map);
+  EXPECT_THROW(map.constrain(autodiff_constraint<1, EntryKind::kPoint2, EntryKind::kPoint2>(
+                   {70, 71}, Gap{}, Matrix::Zero(1, 1))),
+               std::domain_error);
+  // The same, in the iterated EKF.
+  UpdateOptions iekf;
+  iekf.max_iterations = 5;
+  EXPECT_THROW(map.constrain(autodiff_constraint<1, EntryKind::kPoint2, EntryKind::kPoint2>(
+                                 {70, 71}, Gap{}, Matrix::Zero(1, 1)),
+                             iekf),
+               std::domain_error);
+  EXPECT_EQ(Snapshot(map), with_exact);
+  map.remove(71);
+  map.remove(70);
+  EXPECT_EQ(Snapshot(map), before);
+}
+
+TEST(StochasticMap, ErrorsNameTheProblem) {
+  std::mt19937 rng(16);
+  StochasticMap map = random_map(rng, 2, 1);
+  try {
+    map.constrain(relative_pose(0, 42, g::Pose2d(1, 0, 0), Matrix::Identity(3, 3)));
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown entry id 42"), std::string::npos) << e.what();
+  }
+  try {
+    map.constrain(relative_pose(0, 1, g::Pose2d(NAN, 0, 0), Matrix::Identity(3, 3)));
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StochasticMap, RemoveAndRename) {
+  std::mt19937 rng(17);
+  StochasticMap map = random_map(rng, 4, 3);
+  const Matrix C = map.covariance();
+  const auto o = static_cast<Eigen::Index>(map.offset(2));
+  const Eigen::Index n = C.rows();
+  map.remove(2);
+  ASSERT_EQ(map.dimension(), static_cast<std::size_t>(n - 3));
+  EXPECT_FALSE(map.contains(2));
+  // Dense deletion of rows and columns o..o+3.
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (i < o || i >= o + 3) keep.push_back(i);
+  }
+  const Matrix after = map.covariance();
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    for (std::size_t j = 0; j < keep.size(); ++j) {
+      ASSERT_EQ(after(i, j), C(keep[i], keep[j]));
+    }
+  }
+  EXPECT_EQ(map.offset(3), static_cast<std::size_t>(o));
+
+  const Value m = map.mean(3);
+  map.rename(3, 300);
+  EXPECT_FALSE(map.contains(3));
+  EXPECT_EQ(map.mean(300), m);
+  EXPECT_THROW(map.rename(300, 0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace smap::stochastic_map
