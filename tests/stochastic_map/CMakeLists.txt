@@ -1,5 +1,8 @@
 smap_add_test_suite(smap_stochastic_map_tests
   SOURCES
     stochastic_map_test.cc
+    models_test.cc
+    gating_test.cc
+    probability_test.cc
   LIBS smap::stochastic_map
 )

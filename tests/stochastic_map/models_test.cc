@@ -1,0 +1,402 @@
+#include "stochastic_map/models.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <iostream>
+#include <random>
+
+#include "geometry/errors2.h"
+#include "geometry/shapes.h"
+#include "map_testing.h"
+
+namespace smap::stochastic_map {
+namespace {
+
+namespace g = geometry;
+using testing::random_spd;
+
+constexpr double kStep = 1e-6;
+
+// ∂r/∂δ by central differences of the model itself (double only), x ⊞ (±h e_t).
+Matrix central_differences(const Constraint& c, const std::vector<EntryKind>& kinds,
+                           const std::vector<Value>& x, const std::vector<bool>& angle_rows) {
+  int k = 0;
+  for (const EntryKind kind : kinds) k += tangent_size(kind);
+  Matrix H(c.rows, k);
+  int col = 0;
+  for (std::size_t b = 0; b < x.size(); ++b) {
+    for (int t = 0; t < tangent_size(kinds[b]); ++t, ++col) {
+      std::vector<Value> plus_x = x;
+      std::vector<Value> minus_x = x;
+      Vector d = Vector::Zero(tangent_size(kinds[b]));
+      d(t) = kStep;
+      plus(kinds[b], x[b].data(), d.data(), plus_x[b].data());
+      d(t) = -kStep;
+      plus(kinds[b], x[b].data(), d.data(), minus_x[b].data());
+      std::vector<const Value*> pp;
+      std::vector<const Value*> pm;
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        pp.push_back(&plus_x[i]);
+        pm.push_back(&minus_x[i]);
+      }
+      Vector rp;
+      Vector rm;
+      c.r(pp, &rp, nullptr);
+      c.r(pm, &rm, nullptr);
+      Vector diff = rp - rm;
+      for (int i = 0; i < c.rows; ++i) {
+        if (angle_rows[i]) diff(i) = g::wrap_angle(diff(i));
+      }
+      H.col(col) = diff / (2.0 * kStep);
+    }
+  }
+  return H;
+}
+
+Matrix analytic(const Constraint& c, const std::vector<Value>& x, Vector* r = nullptr) {
+  std::vector<const Value*> p;
+  for (const Value& v : x) p.push_back(&v);
+  Vector rr;
+  Matrix H;
+  c.r(p, &rr, &H);
+  if (r != nullptr) *r = rr;
+  return H;
+}
+
+Value random_pose(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  return Value(Eigen::Vector3d(u(rng), u(rng), 1.5 * u(rng)));
+}
+Value random_point(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  return Value(Eigen::Vector2d(u(rng), u(rng)));
+}
+
+// Autodiff twins of the built-in models: the same geometry/ functions over ceres::Jet.
+struct SensedPoseFunctor {
+  g::Pose2d z;
+  template <typename T>
+  void operator()(const T* xi, const T* xj, T* r) const {
+    const g::Pose2<T> h =
+        g::tail_to_tail(g::Pose2<T>(xi[0], xi[1], xi[2]), g::Pose2<T>(xj[0], xj[1], xj[2]));
+    r[0] = h(0) - T(z(0));
+    r[1] = h(1) - T(z(1));
+    r[2] = g::wrap_angle(T(h(2) - T(z(2))));
+  }
+};
+struct RelativePoseFunctor {
+  g::Pose2d z;
+  template <typename T>
+  void operator()(const T* xi, const T* xj, T* r) const {
+    const g::Pose2<T> e =
+        g::relative_pose_error(g::Pose2<T>(xi[0], xi[1], xi[2]), g::Pose2<T>(xj[0], xj[1], xj[2]),
+                               g::Pose2<T>(z.cast<T>()));
+    for (int i = 0; i < 3; ++i) r[i] = e(i);
+  }
+};
+struct PosePointFunctor {
+  g::Point2d z;
+  template <typename T>
+  void operator()(const T* xi, const T* l, T* r) const {
+    const g::Point2<T> e = g::pose_point_error(g::Pose2<T>(xi[0], xi[1], xi[2]),
+                                               g::Point2<T>(l[0], l[1]), g::Point2<T>(z.cast<T>()));
+    r[0] = e(0);
+    r[1] = e(1);
+  }
+};
+struct PosePriorFunctor {
+  g::Pose2d z;
+  template <typename T>
+  void operator()(const T* x, T* r) const {
+    const g::Pose2<T> e =
+        g::pose_prior_error(g::Pose2<T>(x[0], x[1], x[2]), g::Pose2<T>(z.cast<T>()));
+    for (int i = 0; i < 3; ++i) r[i] = e(i);
+  }
+};
+struct RectangleFunctor {
+  template <typename T>
+  void operator()(const T* a, const T* b, const T* c, const T* d, T* r) const {
+    const g::Vec3<T> h = g::rectangle(g::Point2<T>(a[0], a[1]), g::Point2<T>(b[0], b[1]),
+                                      g::Point2<T>(c[0], c[1]), g::Point2<T>(d[0], d[1]));
+    for (int i = 0; i < 3; ++i) r[i] = h(i);
+  }
+};
+
+void expect_jacobians(const Constraint& analytic_model, const Constraint& autodiff_model,
+                      const std::vector<EntryKind>& kinds, const std::vector<Value>& x,
+                      const std::vector<bool>& angle_rows) {
+  Vector r;
+  Vector r_ad;
+  const Matrix H = analytic(analytic_model, x, &r);
+  const Matrix H_ad = analytic(autodiff_model, x, &r_ad);
+  const Matrix H_cd = central_differences(analytic_model, kinds, x, angle_rows);
+  EXPECT_LE((r - r_ad).norm(), 1e-14);
+  EXPECT_LE((H - H_ad).cwiseAbs().maxCoeff(), 1e-13) << "analytic\n" << H << "\nautodiff\n" << H_ad;
+  EXPECT_LE((H - H_cd).cwiseAbs().maxCoeff(), 1e-7) << "analytic\n" << H << "\ncentral\n" << H_cd;
+}
+
+TEST(Models, ConstraintJacobiansMatchAutodiffAndCentralDifferences) {
+  std::mt19937 rng(1);
+  const EntryKind P = EntryKind::kPose2;
+  const EntryKind L = EntryKind::kPoint2;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Value xi = random_pose(rng);
+    const Value xj = random_pose(rng);
+    const Value l = random_point(rng);
+    const g::Pose2d z = g::Pose2d(random_pose(rng));
+    const g::Point2d zp = g::Point2d(random_point(rng));
+    const Matrix C3 = Matrix::Identity(3, 3);
+    const Matrix C2 = Matrix::Identity(2, 2);
+    expect_jacobians(sensed_pose(0, 1, z, C3),
+                     autodiff_constraint<3, P, P>({0, 1}, SensedPoseFunctor{z}, C3), {P, P},
+                     {xi, xj}, {false, false, true});
+    expect_jacobians(relative_pose(0, 1, z, C3),
+                     autodiff_constraint<3, P, P>({0, 1}, RelativePoseFunctor{z}, C3), {P, P},
+                     {xi, xj}, {false, false, true});
+    expect_jacobians(pose_point(0, 1, zp, C2),
+                     autodiff_constraint<2, P, L>({0, 1}, PosePointFunctor{zp}, C2), {P, L},
+                     {xi, l}, {false, false});
+    expect_jacobians(pose_prior(0, z, C3), autodiff_constraint<3, P>({0}, PosePriorFunctor{z}, C3),
+                     {P}, {xi}, {false, false, true});
+    const std::vector<Value> four{random_point(rng), random_point(rng), random_point(rng),
+                                  random_point(rng)};
+    expect_jacobians(
+        rectangle(0, 1, 2, 3, Matrix::Zero(3, 3)),
+        autodiff_constraint<3, L, L, L, L>({0, 1, 2, 3}, RectangleFunctor{}, Matrix::Zero(3, 3)),
+        {L, L, L, L}, four, {false, false, false});
+    // The point prior, against central differences only (it is linear: H = I).
+    const Matrix Hp = analytic(point_prior(0, zp, C2), {l});
+    EXPECT_EQ(Hp, Matrix::Identity(2, 2));
+    EXPECT_LE((Hp - central_differences(point_prior(0, zp, C2), {L}, {l}, {false, false}))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-8);
+  }
+}
+
+// ∂g/∂x and ∂g/∂z of a relation by central differences; `make(h, t)` rebuilds the
+// relation with its z perturbed by h in direction t.
+template <typename Make>
+void expect_relation_jacobians(const NewEntry& e, Make make, const Value& parent, int dz,
+                               const Matrix& G_x_autodiff, const Matrix& G_z_autodiff) {
+  const int d = tangent_size(e.kind);
+  Value x_new;
+  Matrix G_x;
+  Matrix G_z;
+  e.g({&parent}, &x_new, &G_x, &G_z);
+  Matrix Gx_cd(d, 3);
+  for (int t = 0; t < 3; ++t) {
+    Value xp = parent;
+    Value xm = parent;
+    xp(t) += kStep;
+    xm(t) -= kStep;
+    Value yp;
+    Value ym;
+    e.g({&xp}, &yp, nullptr, nullptr);
+    e.g({&xm}, &ym, nullptr, nullptr);
+    Vector diff = yp - ym;
+    if (e.kind == EntryKind::kPose2) diff(2) = g::wrap_angle(diff(2));
+    Gx_cd.col(t) = diff / (2.0 * kStep);
+  }
+  Matrix Gz_cd(d, dz);
+  for (int t = 0; t < dz; ++t) {
+    Value yp;
+    Value ym;
+    make(kStep, t).g({&parent}, &yp, nullptr, nullptr);
+    make(-kStep, t).g({&parent}, &ym, nullptr, nullptr);
+    Vector diff = yp - ym;
+    if (e.kind == EntryKind::kPose2) diff(2) = g::wrap_angle(diff(2));
+    Gz_cd.col(t) = diff / (2.0 * kStep);
+  }
+  EXPECT_LE((G_x - Gx_cd).cwiseAbs().maxCoeff(), 1e-7) << G_x << "\n\n" << Gx_cd;
+  EXPECT_LE((G_z - Gz_cd).cwiseAbs().maxCoeff(), 1e-7) << G_z << "\n\n" << Gz_cd;
+  EXPECT_LE((G_x - G_x_autodiff).cwiseAbs().maxCoeff(), 1e-13);
+  EXPECT_LE((G_z - G_z_autodiff).cwiseAbs().maxCoeff(), 1e-13);
+}
+
+struct ComposePose {  // x ⊕ z
+  template <typename T>
+  void operator()(const T* x, const T* z, T* out) const {
+    const g::Pose2<T> y = g::compose(g::Pose2<T>(x[0], x[1], x[2]), g::Pose2<T>(z[0], z[1], z[2]));
+    for (int i = 0; i < 3; ++i) out[i] = y(i);
+  }
+};
+struct ComposePoint {  // x ⊕ p
+  template <typename T>
+  void operator()(const T* x, const T* z, T* out) const {
+    const g::Point2<T> y =
+        g::transform_from(g::Pose2<T>(x[0], x[1], x[2]), g::Point2<T>(z[0], z[1]));
+    out[0] = y(0);
+    out[1] = y(1);
+  }
+};
+struct ComposeEdge {  // x ⊕ (z ⊕ r), or x ⊕ ⊖(z ⊕ r)
+  g::Pose2d z;
+  bool reversed;
+  template <typename T>
+  void operator()(const T* x, const T* r, T* out) const {
+    g::Pose2<T> y = g::compose(g::Pose2<T>(z.cast<T>()), g::Pose2<T>(r[0], r[1], r[2]));
+    if (reversed) y = g::inverse(y);
+    const g::Pose2<T> w = g::compose(g::Pose2<T>(x[0], x[1], x[2]), y);
+    for (int i = 0; i < 3; ++i) out[i] = w(i);
+  }
+};
+
+std::pair<Matrix, Matrix> autodiff_jacobians(const NewEntry& e, const Value& parent) {
+  Value unused;
+  Matrix G_x;
+  Matrix G_z;
+  e.g({&parent}, &unused, &G_x, &G_z);
+  return {G_x, G_z};
+}
+
+TEST(Models, RelationAndMotionJacobiansMatchAutodiffAndCentralDifferences) {
+  std::mt19937 rng(2);
+  const EntryKind P = EntryKind::kPose2;
+  const Matrix C3 = Matrix::Identity(3, 3);
+  const Matrix C2 = Matrix::Identity(2, 2);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Value x = random_pose(rng);
+    const g::Pose2d z = g::Pose2d(random_pose(rng));
+    const g::Point2d zp = g::Point2d(random_point(rng));
+    {
+      const auto [Gx, Gz] = autodiff_jacobians(
+          autodiff_entry<P, 3, P>({0}, ComposePose{}, Eigen::Vector3d(z), C3), x);
+      expect_relation_jacobians(
+          compounded_pose(0, z, C3),
+          [&](double h, int t) {
+            g::Pose2d zz = z;
+            zz(t) += h;
+            return compounded_pose(0, zz, C3);
+          },
+          x, 3, Gx, Gz);
+    }
+    {
+      const auto [Gx, Gz] = autodiff_jacobians(
+          autodiff_entry<EntryKind::kPoint2, 2, P>({0}, ComposePoint{}, Eigen::Vector2d(zp), C2),
+          x);
+      expect_relation_jacobians(
+          compounded_point(0, zp, C2),
+          [&](double h, int t) {
+            g::Point2d zz = zp;
+            zz(t) += h;
+            return compounded_point(0, zz, C2);
+          },
+          x, 2, Gx, Gz);
+    }
+    for (const bool reversed : {false, true}) {
+      const auto [Gx, Gz] = autodiff_jacobians(
+          autodiff_entry<P, 3, P>({0}, ComposeEdge{z, reversed}, Eigen::Vector3d::Zero(), C3), x);
+      // r enters as z ⊕ r: perturbing r by h e_t is using the measurement z ⊕ h e_t.
+      expect_relation_jacobians(
+          relative_pose_entry(0, z, C3, reversed),
+          [&](double h, int t) {
+            g::Pose2d r = g::Pose2d::Zero();
+            r(t) = h;
+            return relative_pose_entry(0, g::compose(z, r), C3, reversed);
+          },
+          x, 3, Gx, Gz);
+      // The odometry motion is the same function of (x, r).
+      const Motion m = odometry(z, C3, reversed);
+      Value x_new;
+      Matrix F_x;
+      Matrix F_y;
+      m.f(x, &x_new, &F_x, &F_y);
+      EXPECT_LE((F_x - Gx).cwiseAbs().maxCoeff(), 1e-13);
+      EXPECT_LE((F_y - Gz).cwiseAbs().maxCoeff(), 1e-13);
+    }
+    {
+      // compounding: x' = x ⊕ y, the same as compounded_pose; and its end-point form.
+      const Motion m = compounding(z, C3);
+      Value x_new;
+      Matrix F_x;
+      Matrix F_y;
+      m.f(x, &x_new, &F_x, &F_y);
+      const auto [Gx, Gz] = autodiff_jacobians(
+          autodiff_entry<P, 3, P>({0}, ComposePose{}, Eigen::Vector3d(z), C3), x);
+      EXPECT_LE((F_x - Gx).cwiseAbs().maxCoeff(), 1e-13);
+      EXPECT_LE((F_y - Gz).cwiseAbs().maxCoeff(), 1e-13);
+      Matrix F_end;
+      m.endpoint_jacobian(x, x_new, &F_end);
+      EXPECT_LE((F_end - F_x).cwiseAbs().maxCoeff(), 1e-13);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// The paper's rectangle [§5]
+
+struct Corners {
+  StochasticMap map;
+  std::vector<EntryId> ids{1, 2, 3, 4};
+};
+
+Corners corners() {
+  // Four points near a 4×2 rectangle, each known independently (Case I-a).
+  Corners c;
+  const Eigen::Vector2d p[4] = {{0.2, 2.1}, {0.0, 0.0}, {3.8, -0.3}, {4.1, 1.9}};
+  std::mt19937 rng(3);
+  for (int i = 0; i < 4; ++i) {
+    c.map.add_object(c.ids[i], EntryKind::kPoint2, Value(p[i]), random_spd(rng, 2, 0.02, 0.1));
+  }
+  return c;
+}
+
+double displacement(const Corners& before, const StochasticMap& after) {
+  double sum = 0.0;
+  for (const EntryId id : before.ids) sum += (after.mean(id) - before.map.mean(id)).norm();
+  return sum;
+}
+
+TEST(Models, ExactRectangleIsMetByTheIteratedEkf) {
+  const Corners start = corners();
+  const Constraint exact = rectangle(1, 2, 3, 4, Matrix::Zero(3, 3));
+  StochasticMap ekf = start.map;
+  StochasticMap iekf = start.map;
+  UpdateOptions iterated;
+  iterated.max_iterations = 30;
+  iterated.step_tolerance = 1e-13;
+  const UpdateReport r_ekf = ekf.constrain(exact);
+  const UpdateReport r_iekf = iekf.constrain(exact, iterated);
+  const double before = r_ekf.innovation.norm();
+  std::cout << "rectangle h(x̂): before " << before << ", after EKF " << r_ekf.residual_after.norm()
+            << ", after IEKF " << r_iekf.residual_after.norm() << " (" << r_iekf.iterations
+            << " iterations)\n";
+  ::testing::Test::RecordProperty("h_before", std::to_string(before));
+  ::testing::Test::RecordProperty("h_after_ekf", std::to_string(r_ekf.residual_after.norm()));
+  ::testing::Test::RecordProperty("h_after_iekf", std::to_string(r_iekf.residual_after.norm()));
+  // Rows 1-2 of h are linear: one EKF step meets them; row 3 is quadratic and is not met.
+  EXPECT_LE(r_ekf.residual_after.head<2>().norm(), 1e-12);
+  EXPECT_GT(r_ekf.residual_after.norm(), 1e-4);
+  EXPECT_LE(r_iekf.residual_after.norm(), 1e-10);
+  EXPECT_GT(r_iekf.iterations, 2);
+  // The exact constraint removes the three constrained directions: H C⁺ Hᵀ ≈ 0.
+  Vector r;
+  const Matrix H = testing::dense_jacobian(iekf, exact, &r);
+  const Matrix C = iekf.covariance();
+  EXPECT_LE((H * C * H.transpose()).cwiseAbs().maxCoeff(), 1e-10 * C.cwiseAbs().maxCoeff());
+  EXPECT_GE(Eigen::SelfAdjointEigenSolver<Matrix>(C).eigenvalues().minCoeff(), -1e-12);
+}
+
+TEST(Models, LooseRectangleMovesThePointsLess) {
+  const Corners start = corners();
+  StochasticMap exact = start.map;
+  StochasticMap loose = start.map;
+  UpdateOptions iterated;
+  iterated.max_iterations = 30;
+  exact.constrain(rectangle(1, 2, 3, 4, Matrix::Zero(3, 3)), iterated);
+  const UpdateReport r_loose =
+      loose.constrain(rectangle(1, 2, 3, 4, 0.05 * Matrix::Identity(3, 3)), iterated);
+  const double d_exact = displacement(start, exact);
+  const double d_loose = displacement(start, loose);
+  EXPECT_GT(d_exact, 0.0);
+  EXPECT_LT(d_loose, d_exact);
+  EXPECT_GT(r_loose.residual_after.norm(), 1e-3);  // a tolerance leaves some of h
+  EXPECT_LT(r_loose.residual_after.norm(), r_loose.innovation.norm());
+  // And leaves more uncertainty than the exact one.
+  EXPECT_GT(loose.covariance().trace(), exact.covariance().trace());
+}
+
+}  // namespace
+}  // namespace smap::stochastic_map
