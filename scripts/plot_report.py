@@ -45,7 +45,7 @@ def parse_args(argv):
         prog="plot_report.py",
         description=(
             "Plots an smap comparison report. With one REPORT_DIR: the map overlay with "
-            "99.9%% confidence ellipses, errors, NEES, NIS over steps and accuracy against "
+            "99.9% confidence ellipses, errors, NEES, NIS over steps and accuracy against "
             "cost. With several: the accuracy-vs-cost chart over all of them."
         ),
         epilog="REPORT_DIR holds report.json, nodes.csv and steps.csv (docs/REPORT.md); "
@@ -278,6 +278,10 @@ def plot_nees(rep, out_dir, args, plt, np):
     if truth_rows:
         panels.append(("nees_truth", "NEES of the truth"))
     panels.append(("nees_optimum", f"NEES of {rep.optimum} under the run's covariance"))
+    panels = [p for p in panels if any(number(r.get(p[0])) is not None for r in rep.nodes)]
+    if not panels:
+        print(f"plot_report.py: note: no covariances in {rep.dir}: no NEES figure", file=sys.stderr)
+        return []
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 3.5 * len(panels)), sharex=True, squeeze=False)
     for ax, (column, label) in zip((a[0] for a in axes), panels):
         band_drawn = False
