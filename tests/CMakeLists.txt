@@ -11,7 +11,7 @@ function(smap_add_test_suite name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main smap_warnings)
   target_compile_definitions(${name} PRIVATE SMAP_DATA_DIR="${SMAP_DATA_DIR}"
                                              SMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
 foreach(module geometry datasets stochastic_map batch_ls compare compare_lib)
