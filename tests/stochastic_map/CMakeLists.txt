@@ -4,5 +4,7 @@ smap_add_test_suite(smap_stochastic_map_tests
     models_test.cc
     gating_test.cc
     probability_test.cc
+    driver_test.cc
+    paper_example_test.cc
   LIBS smap::stochastic_map
 )
