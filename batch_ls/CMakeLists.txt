@@ -1,1 +1,23 @@
-# batch_ls/: the Ceres batch least-squares solver. Filled by its own change.
+# batch_ls/: the Ceres batch least-squares solver over a datasets::Graph — problem
+# construction (analytic and autodiff costs over geometry/), initial guesses, the solve,
+# marginal covariances (ceres::Covariance and CHOLMOD) and trajectory output.
+include(${PROJECT_SOURCE_DIR}/cmake/SmapModule.cmake)
+add_library(smap_batch_ls STATIC
+  cost_functions.cc
+  covariance.cc
+  initialization.cc
+  manifolds.cc
+  problem.cc
+  solve.cc
+  tum.cc
+)
+add_library(smap::batch_ls ALIAS smap_batch_ls)
+set_target_properties(smap_batch_ls PROPERTIES EXPORT_NAME batch_ls POSITION_INDEPENDENT_CODE ON)
+target_include_directories(smap_batch_ls PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${SMAP_INCLUDE_INSTALL_DIR}>)
+target_link_libraries(smap_batch_ls
+  PUBLIC smap::datasets smap::geometry Ceres::ceres
+  PRIVATE SuiteSparse::CHOLMOD $<BUILD_INTERFACE:smap_warnings>)
+install(TARGETS smap_batch_ls EXPORT smapTargets)
+smap_install_headers(batch_ls)

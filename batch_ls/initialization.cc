@@ -1,0 +1,304 @@
+#include "batch_ls/initialization.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/SparseCholesky>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "batch_ls/cost_functions.h"
+#include "batch_ls/problem.h"
+#include "geometry/angle.h"
+#include "geometry/point2.h"
+#include "geometry/pose2.h"
+
+namespace smap::batch_ls {
+
+namespace {
+
+namespace g = smap::geometry;
+using datasets::Edge;
+using datasets::EdgeKind;
+using datasets::Estimate;
+using datasets::Graph;
+using datasets::NodeKind;
+
+constexpr double kTwoPi = 2.0 * g::kPi<double>;
+
+g::Pose2d pose2(const datasets::NodeValue& v) { return g::Pose2d(v(0), v(1), v(2)); }
+
+// The information an edge is weighted with, exact edges as in CostOptions.
+Eigen::MatrixXd weight_of(const Edge& edge) {
+  const int n = datasets::error_size(edge);
+  if (!edge.exact) return edge.information;
+  const double w = CostOptions{}.exact_sqrt_weight;
+  return w * w * Eigen::MatrixXd::Identity(n, n);
+}
+
+// Sparse symmetric normal equations H x = b over `size` unknowns, assembled blockwise.
+class NormalEquations {
+ public:
+  explicit NormalEquations(int size) : size_(size), b_(Eigen::VectorXd::Zero(size)) {}
+
+  void add_block(int row, int col, const Eigen::MatrixXd& M) {
+    for (Eigen::Index r = 0; r < M.rows(); ++r) {
+      for (Eigen::Index c = 0; c < M.cols(); ++c) {
+        triplets_.emplace_back(row + static_cast<int>(r), col + static_cast<int>(c), M(r, c));
+      }
+    }
+  }
+  void add_rhs(int row, const Eigen::VectorXd& v) { b_.segment(row, v.size()) += v; }
+
+  Eigen::VectorXd solve(const char* what) const {
+    if (size_ == 0) return Eigen::VectorXd();
+    Eigen::SparseMatrix<double> H(size_, size_);
+    H.setFromTriplets(triplets_.begin(), triplets_.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+    if (ldlt.info() != Eigen::Success || ldlt.vectorD().minCoeff() <= 0.0) {
+      throw std::runtime_error(std::string("rotation-first initialisation: the ") + what +
+                               " system is singular");
+    }
+    Eigen::VectorXd x = ldlt.solve(b_);
+    if (!x.allFinite()) {
+      throw std::runtime_error(std::string("rotation-first initialisation: the ") + what +
+                               " system has no finite solution");
+    }
+    return x;
+  }
+
+ private:
+  int size_;
+  Eigen::VectorXd b_;
+  std::vector<Eigen::Triplet<double>> triplets_;
+};
+
+// Adds min (A u − c)ᵀ W (A u − c) with u = x_b − x_a (or u = x_b when a < 0 means
+// "no first node"), where var_* < 0 marks a known node whose value is given.
+void add_linear_term(NormalEquations& eq, int var_a, const Eigen::VectorXd& known_a, int var_b,
+                     const Eigen::VectorXd& known_b, bool unary, const Eigen::MatrixXd& A,
+                     const Eigen::VectorXd& c, const Eigen::MatrixXd& W) {
+  const Eigen::MatrixXd M = A.transpose() * W * A;
+  const Eigen::VectorXd rhs = A.transpose() * W * c;
+  if (unary) {
+    if (var_b >= 0) {
+      eq.add_block(var_b, var_b, M);
+      eq.add_rhs(var_b, rhs);
+    }
+    return;
+  }
+  if (var_b >= 0) {
+    eq.add_block(var_b, var_b, M);
+    eq.add_rhs(var_b, var_a >= 0 ? rhs : Eigen::VectorXd(rhs + M * known_a));
+  }
+  if (var_a >= 0) {
+    eq.add_block(var_a, var_a, M);
+    eq.add_rhs(var_a, var_b >= 0 ? Eigen::VectorXd(-rhs) : Eigen::VectorXd(M * known_b - rhs));
+  }
+  if (var_a >= 0 && var_b >= 0) {
+    eq.add_block(var_a, var_b, -M);
+    eq.add_block(var_b, var_a, -M);
+  }
+}
+
+// Marginal information of the heading of a 3×3 pose information (LAGO's weight).
+double heading_weight(const Eigen::MatrixXd& W) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(W);
+  if (llt.info() != Eigen::Success) return W(2, 2);
+  return 1.0 / llt.solve(Eigen::MatrixXd::Identity(3, 3))(2, 2);
+}
+
+// The translation part of a pose error [r_t; c] with c a known angular error: the
+// Ω-weighted square equals (r_t + s)ᵀ Ω_tt (r_t + s) + const with s = c Ω_tt⁻¹ Ω_tφ, so
+// a linear residual r_t = A u − b becomes A u − (b − s).
+Eigen::Vector2d cross_term_shift(const Eigen::MatrixXd& W, double c) {
+  const Eigen::Matrix2d W_tt = W.topLeftCorner<2, 2>();
+  const Eigen::FullPivLU<Eigen::Matrix2d> lu(W_tt);
+  if (!lu.isInvertible()) return Eigen::Vector2d::Zero();
+  return c * lu.solve(Eigen::Vector2d(W.block<2, 1>(0, 2)));
+}
+
+}  // namespace
+
+Estimate odometry_guess(const Graph& graph, const Estimate& seed) {
+  if (seed.size() != graph.num_nodes()) {
+    throw std::invalid_argument("seed estimate has " + std::to_string(seed.size()) +
+                                " nodes, graph has " + std::to_string(graph.num_nodes()));
+  }
+  Estimate x = seed;
+  const datasets::Arrival arrival = graph.arrival();
+  for (const std::size_t i : arrival.node_order) {
+    const datasets::Node& node = graph.nodes()[i];
+    if (node.fixed || !arrival.creator[i]) continue;
+    const Edge& edge = graph.edges()[*arrival.creator[i]];
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    const std::size_t b = graph.index_of(edge.nodes[1]);
+    switch (edge.kind) {
+      case EdgeKind::kRelativePose2: {
+        const g::Pose2d z = pose2(edge.z);
+        x[i] = b == i ? g::compose(pose2(x[a]), z) : g::compose(pose2(x[b]), g::inverse(z));
+        break;
+      }
+      case EdgeKind::kPosePoint2:
+        x[i] = g::transform_from(pose2(x[a]), g::Point2d(edge.z.head<2>()));
+        break;
+      default:
+        throw std::invalid_argument(std::string("odometry guess: cannot compose a ") +
+                                    datasets::to_string(edge.kind) + " edge");
+    }
+  }
+  return x;
+}
+
+Estimate odometry_guess(const Graph& graph) { return odometry_guess(graph, graph.values()); }
+
+Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
+  if (graph.dimension() != 2) {
+    throw std::invalid_argument("rotation-first initialisation needs a 2-D graph");
+  }
+  const std::size_t n = graph.num_nodes();
+  const Gauge gauge = choose_gauge(graph, true);
+  Estimate x = odometry_guess(graph, seed);  // the spanning tree that unwraps the angles
+
+  std::vector<bool> held(n, false);
+  for (const std::size_t i : gauge.anchors) held[i] = true;
+  for (const std::size_t i : gauge.fixed) held[i] = true;
+  std::vector<bool> has_heading_term(n, false);
+  std::vector<bool> has_position_term(n, false);
+  std::vector<bool> has_pose_prior(n, false);
+  std::vector<bool> has_prior(n, false);
+  for (const Edge& edge : graph.edges()) {
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    switch (edge.kind) {
+      case EdgeKind::kRelativePose2:
+        has_heading_term[a] = has_heading_term[graph.index_of(edge.nodes[1])] = true;
+        has_position_term[a] = has_position_term[graph.index_of(edge.nodes[1])] = true;
+        break;
+      case EdgeKind::kPosePoint2:
+        has_position_term[a] = has_position_term[graph.index_of(edge.nodes[1])] = true;
+        break;
+      case EdgeKind::kPrior:
+        has_prior[a] = has_position_term[a] = true;
+        if (graph.nodes()[a].kind == NodeKind::kPose2)
+          has_pose_prior[a] = has_heading_term[a] = true;
+        break;
+      default:
+        break;
+    }
+  }
+  // A component whose heading (position) nothing references holds its first pose's.
+  std::vector<bool> hold_heading = held;
+  std::vector<bool> hold_position = held;
+  for (const std::vector<std::size_t>& component : graph.connected_components()) {
+    bool heading_ref = false;
+    bool position_ref = false;
+    std::optional<std::size_t> first_pose;
+    for (const std::size_t i : component) {
+      const bool pose = graph.nodes()[i].kind == NodeKind::kPose2;
+      if (pose && !first_pose) first_pose = i;
+      heading_ref = heading_ref || (pose && (held[i] || has_pose_prior[i]));
+      position_ref = position_ref || held[i] || has_prior[i];
+    }
+    if (!first_pose) continue;
+    if (!heading_ref) hold_heading[*first_pose] = true;
+    if (!position_ref) hold_position[*first_pose] = true;
+  }
+
+  // (1) Headings.
+  std::vector<int> heading_var(n, -1);
+  int headings = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (graph.nodes()[i].kind == NodeKind::kPose2 && has_heading_term[i] && !hold_heading[i]) {
+      heading_var[i] = headings++;
+    }
+  }
+  NormalEquations angles(headings);
+  const auto scalar = [](double v) { return Eigen::VectorXd::Constant(1, v); };
+  const Eigen::MatrixXd one = Eigen::MatrixXd::Identity(1, 1);
+  for (const Edge& edge : graph.edges()) {
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    if (edge.kind == EdgeKind::kRelativePose2) {
+      const std::size_t b = graph.index_of(edge.nodes[1]);
+      const double z_phi = edge.z(2);
+      const double k = std::round((x[b](2) - x[a](2) - z_phi) / kTwoPi);
+      add_linear_term(angles, heading_var[a], scalar(x[a](2)), heading_var[b], scalar(x[b](2)),
+                      false, one, scalar(z_phi + kTwoPi * k),
+                      scalar(heading_weight(weight_of(edge))));
+    } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2) {
+      const double z_phi = edge.z(2);
+      const double k = std::round((x[a](2) - z_phi) / kTwoPi);
+      add_linear_term(angles, -1, {}, heading_var[a], {}, true, one, scalar(z_phi + kTwoPi * k),
+                      scalar(heading_weight(weight_of(edge))));
+    }
+  }
+  const Eigen::VectorXd theta = angles.solve("heading");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (heading_var[i] >= 0) x[i](2) = theta(heading_var[i]);
+  }
+
+  // (2) Positions given the headings.
+  std::vector<int> position_var(n, -1);
+  int positions = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (has_position_term[i] && !hold_position[i]) {
+      position_var[i] = positions;
+      positions += 2;
+    }
+  }
+  NormalEquations translations(positions);
+  const auto t = [&](std::size_t i) -> Eigen::VectorXd { return x[i].head<2>(); };
+  for (const Edge& edge : graph.edges()) {
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    const Eigen::MatrixXd W = weight_of(edge);
+    switch (edge.kind) {
+      case EdgeKind::kRelativePose2: {
+        // r_t = R(z_φ)ᵀ(R(θ_a)ᵀ(t_b − t_a) − z_t), linear in u = t_b − t_a.
+        const std::size_t b = graph.index_of(edge.nodes[1]);
+        const Eigen::Matrix2d Rz_t = g::rotation2(edge.z(2)).transpose();
+        const double c = g::wrap_angle(x[b](2) - x[a](2) - edge.z(2));
+        const Eigen::Vector2d offset =
+            Rz_t * Eigen::Vector2d(edge.z.head<2>()) - cross_term_shift(W, c);
+        add_linear_term(translations, position_var[a], t(a), position_var[b], t(b), false,
+                        Rz_t * g::rotation2(x[a](2)).transpose(), offset, W.topLeftCorner<2, 2>());
+        break;
+      }
+      case EdgeKind::kPosePoint2: {
+        // r = R(θ_a)ᵀ(l − t_a) − z, linear in u = l − t_a.
+        const std::size_t b = graph.index_of(edge.nodes[1]);
+        add_linear_term(translations, position_var[a], t(a), position_var[b], t(b), false,
+                        g::rotation2(x[a](2)).transpose(), Eigen::VectorXd(edge.z.head<2>()), W);
+        break;
+      }
+      case EdgeKind::kPrior: {
+        if (graph.nodes()[a].kind == NodeKind::kPose2) {
+          const Eigen::Matrix2d Rz_t = g::rotation2(edge.z(2)).transpose();
+          const double c = g::wrap_angle(x[a](2) - edge.z(2));
+          const Eigen::Vector2d offset =
+              Rz_t * Eigen::Vector2d(edge.z.head<2>()) - cross_term_shift(W, c);
+          add_linear_term(translations, -1, {}, position_var[a], {}, true, Rz_t, offset,
+                          W.topLeftCorner<2, 2>());
+        } else {
+          add_linear_term(translations, -1, {}, position_var[a], {}, true,
+                          Eigen::Matrix2d::Identity(), Eigen::VectorXd(edge.z.head<2>()), W);
+        }
+        break;
+      }
+      default:
+        break;
+    }
+  }
+  const Eigen::VectorXd p = translations.solve("position");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (position_var[i] >= 0) x[i].head<2>() = p.segment<2>(position_var[i]);
+    if (graph.nodes()[i].kind == NodeKind::kPose2) x[i](2) = g::wrap_angle(x[i](2));
+  }
+  return x;
+}
+
+Estimate rotation_first_guess(const Graph& graph) {
+  return rotation_first_guess(graph, graph.values());
+}
+
+}  // namespace smap::batch_ls

@@ -1,0 +1,40 @@
+// Initial guesses for the batch solve (docs/BATCH.md "Initial guesses"): composed
+// odometry along the arrival spanning tree, and a rotation-first (LAGO-style) guess for
+// 2-D graphs. The file's own values, or any other estimate (e.g. the filter's), are
+// passed to the solve directly.
+#pragma once
+
+#include "datasets/graph.h"
+
+namespace smap::batch_ls {
+
+/// Dead reckoning: every node that has a creator edge (datasets::Arrival — the odometry
+/// edge from the previous pose, else the first relative edge to an earlier node; for a
+/// point its first observation) is placed by compounding its creator's measurement onto
+/// the already placed node [paper §3.2.1]:
+///   pose  x_j = x_i ⊕ z_ij   (or x_i = x_j ⊕ ⊖z_ij when the edge points backwards),
+///   point l   = x_i ⊕ z_il.
+/// Roots (each component's first node) and fixed nodes keep their value in `seed`
+/// (aligned with graph.nodes()). The result zeroes the chi² of the creator edges, i.e.
+/// it lies on a spanning tree of the graph.
+datasets::Estimate odometry_guess(const datasets::Graph& graph, const datasets::Estimate& seed);
+datasets::Estimate odometry_guess(const datasets::Graph& graph);
+
+/// Rotation-first initialisation for 2-D graphs (in the spirit of LAGO, Carlone et al.
+/// 2014): (1) headings alone, by linear least squares on the relative angles
+///   min Σ_ij w_ij (θ_j − θ_i − z_φ,ij − 2π k_ij)²,   w_ij = 1 / (Ω_ij⁻¹)_φφ,
+/// with the integers k_ij that unwrap each measured angle against the odometry spanning
+/// tree (k_ij = round((θ̄_j − θ̄_i − z_φ)/2π), θ̄ from odometry_guess), plus the heading
+/// terms of pose priors; (2) positions (poses and points) by linear least squares given
+/// the headings: with θ fixed every 2-D residual's translation part is linear in the
+/// positions, and its Ω-weighted square (cross terms with the now constant angular error
+/// included) is minimised exactly. Rectangle (shape) edges are left out of both steps.
+/// Held nodes (choose_gauge anchors, fixed nodes) keep their `seed` values; a component
+/// with no held pose and no pose prior holds its first pose's heading (and, without any
+/// prior, its position) at the seed. Throws std::invalid_argument for a graph that is
+/// not 2-D, std::runtime_error if a linear system cannot be factored.
+datasets::Estimate rotation_first_guess(const datasets::Graph& graph,
+                                        const datasets::Estimate& seed);
+datasets::Estimate rotation_first_guess(const datasets::Graph& graph);
+
+}  // namespace smap::batch_ls

@@ -1,0 +1,173 @@
+#include "batch_ls/solve.h"
+
+#include <ceres/iteration_callback.h>
+#include <ceres/solver.h>
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+
+#include "batch_ls/initialization.h"
+#include "datasets/objective.h"
+
+namespace smap::batch_ls {
+
+namespace {
+
+// Records every iteration (Ceres calls it after each one, and once for the start) and
+// forwards it to the progress callback. Needs update_state_every_iteration so that the
+// parameter blocks hold the iterate when it is scored.
+class TraceCallback final : public ceres::IterationCallback {
+ public:
+  TraceCallback(BatchProblem& problem, const BatchOptions& options,
+                std::vector<IterationRecord>* trace)
+      : problem_(problem), options_(options), trace_(trace) {}
+
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    IterationRecord record;
+    record.iteration = summary.iteration;
+    record.objective = 2.0 * summary.cost;
+    record.objective_change = 2.0 * summary.cost_change;
+    record.gradient_max_norm = summary.gradient_max_norm;
+    record.step_norm = summary.step_norm;
+    record.trust_region_radius = summary.trust_region_radius;
+    record.step_accepted = summary.step_is_successful;
+    record.iteration_seconds = summary.iteration_time_in_seconds;
+    record.cumulative_seconds = summary.cumulative_time_in_seconds;
+    if (options_.trace_chi2) record.chi2 = datasets::chi2(problem_.graph(), problem_.estimate());
+    trace_->push_back(record);
+    if (options_.progress) options_.progress(record);
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  BatchProblem& problem_;
+  const BatchOptions& options_;
+  std::vector<IterationRecord>* trace_;
+};
+
+datasets::Estimate start_of(const datasets::Graph& graph, const BatchOptions& options) {
+  switch (options.initial_guess) {
+    case InitialGuess::kFile:
+      return graph.values();
+    case InitialGuess::kOdometry:
+      return odometry_guess(graph);
+    case InitialGuess::kRotationFirst:
+      return rotation_first_guess(graph);
+    case InitialGuess::kGiven:
+      return options.initial_estimate;
+  }
+  throw std::logic_error("unknown initial guess");
+}
+
+}  // namespace
+
+const char* to_string(Algorithm algorithm) {
+  switch (algorithm) {
+    case Algorithm::kLevenbergMarquardt:
+      return "levenberg-marquardt";
+    case Algorithm::kDogleg:
+      return "dogleg";
+    case Algorithm::kGaussNewton:
+      return "gauss-newton";
+  }
+  return "?";
+}
+
+const char* to_string(SparseLibrary library) {
+  return library == SparseLibrary::kSuiteSparse ? "suitesparse" : "eigen";
+}
+
+const char* to_string(InitialGuess guess) {
+  switch (guess) {
+    case InitialGuess::kFile:
+      return "file";
+    case InitialGuess::kOdometry:
+      return "odometry";
+    case InitialGuess::kRotationFirst:
+      return "rotation-first";
+    case InitialGuess::kGiven:
+      return "given";
+  }
+  return "?";
+}
+
+BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
+  BatchResult result;
+  const auto start = std::chrono::steady_clock::now();
+  const datasets::Estimate initial = start_of(graph, options);
+  result.initialization_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  BatchProblem problem(graph, initial, options.problem);
+  result.initial = problem.estimate();
+  result.initial_chi2 = datasets::chi2(graph, result.initial);
+  result.gauge = problem.gauge();
+  result.parameter_blocks = static_cast<std::size_t>(problem.problem().NumParameterBlocks());
+  result.residual_blocks = static_cast<std::size_t>(problem.problem().NumResidualBlocks());
+
+  ceres::Solver::Options solver;
+  solver.minimizer_type = ceres::TRUST_REGION;
+  solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver.sparse_linear_algebra_library_type = options.sparse_library == SparseLibrary::kSuiteSparse
+                                                  ? ceres::SUITE_SPARSE
+                                                  : ceres::EIGEN_SPARSE;
+  solver.num_threads = options.num_threads;
+  solver.max_num_iterations = options.max_iterations;
+  solver.max_solver_time_in_seconds = options.max_seconds;
+  solver.function_tolerance = options.function_tolerance;
+  solver.gradient_tolerance = options.gradient_tolerance;
+  solver.parameter_tolerance = options.parameter_tolerance;
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+  switch (options.algorithm) {
+    case Algorithm::kLevenbergMarquardt:
+      solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+      break;
+    case Algorithm::kDogleg:
+      solver.trust_region_strategy_type = ceres::DOGLEG;
+      solver.dogleg_type = ceres::TRADITIONAL_DOGLEG;
+      break;
+    case Algorithm::kGaussNewton:
+      solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+      solver.initial_trust_region_radius = 1e16;
+      solver.max_trust_region_radius = 1e16;
+      break;
+  }
+  TraceCallback trace(problem, options, &result.trace);
+  solver.update_state_every_iteration = true;
+  solver.callbacks.push_back(&trace);  // not owned; outlives Solve
+  std::string error;
+  if (!solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
+
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem.problem(), &summary);
+
+  result.estimate = problem.estimate();
+  const datasets::ObjectiveSummary objective = datasets::evaluate_objective(graph, result.estimate);
+  result.final_chi2 = objective.chi2;
+  result.max_exact_violation = objective.max_exact_violation;
+  result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  result.successful_iterations = summary.num_successful_steps;
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  result.termination = ceres::TerminationTypeToString(summary.termination_type);
+  result.message = summary.message;
+  result.gradient_max_norm =
+      summary.iterations.empty() ? 0.0 : summary.iterations.back().gradient_max_norm;
+  result.seconds = summary.total_time_in_seconds;
+  result.residual_seconds = summary.residual_evaluation_time_in_seconds;
+  result.jacobian_seconds = summary.jacobian_evaluation_time_in_seconds;
+  result.residual_jacobian_seconds = result.residual_seconds + result.jacobian_seconds;
+  result.linear_solver_seconds = summary.linear_solver_time_in_seconds;
+  return result;
+}
+
+MarginalCovariances marginal_covariances(const datasets::Graph& graph,
+                                         const datasets::Estimate& estimate,
+                                         const BatchOptions& options,
+                                         const CovarianceOptions& covariance) {
+  BatchProblem problem(graph, estimate, options.problem);
+  return marginal_covariances(problem, covariance);
+}
+
+}  // namespace smap::batch_ls

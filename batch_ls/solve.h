@@ -1,0 +1,117 @@
+// The batch least-squares optimum of a graph in one call (docs/BATCH.md): build the
+// problem (problem.h) from the chosen start (initialization.h), minimise with Ceres, and
+// report the shared objective (datasets/objective.h) honestly — Ceres' termination, the
+// gradient norm, a per-iteration trace. The library never prints: progress goes to a
+// callback that the command line turns into a line on stderr.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "batch_ls/covariance.h"
+#include "batch_ls/problem.h"
+#include "datasets/graph.h"
+
+namespace smap::batch_ls {
+
+enum class Algorithm : std::uint8_t {
+  kLevenbergMarquardt,  ///< Ceres' trust-region LM (the default)
+  kDogleg,              ///< Powell's dogleg (traditional)
+  /// Gauss–Newton: LM with a trust region so large (1e16) that the damping is negligible
+  /// and every accepted step is the Gauss–Newton step; a step that raises the cost is
+  /// still rejected and the damping grows, i.e. a safeguarded Gauss–Newton.
+  kGaussNewton,
+};
+const char* to_string(Algorithm algorithm);
+
+/// The sparse Cholesky behind SPARSE_NORMAL_CHOLESKY.
+enum class SparseLibrary : std::uint8_t { kSuiteSparse, kEigen };
+const char* to_string(SparseLibrary library);
+
+enum class InitialGuess : std::uint8_t {
+  kFile,           ///< the graph's node values
+  kOdometry,       ///< odometry_guess(): composed odometry along the arrival spanning tree
+  kRotationFirst,  ///< rotation_first_guess() (2-D only)
+  kGiven,          ///< BatchOptions::initial_estimate (e.g. the filter's estimate)
+};
+const char* to_string(InitialGuess guess);
+
+/// One row of the trace, recorded after every iteration (including iteration 0, the
+/// start) by a ceres::IterationCallback.
+struct IterationRecord {
+  int iteration = 0;
+  double chi2 = 0;                 ///< shared objective Σ rᵀΩr at the iterate (trace_chi2)
+  double objective = 0;            ///< 2 × Ceres' cost (robust losses, exact penalties)
+  double objective_change = 0;     ///< 2 × Ceres' cost_change (positive = decrease)
+  double gradient_max_norm = 0;    ///< ‖∇cost‖∞ at the iterate
+  double step_norm = 0;            ///< ‖Δx‖₂ of the step tried (tangent space)
+  double trust_region_radius = 0;  ///< radius for the next step
+  bool step_accepted = false;
+  double iteration_seconds = 0;
+  double cumulative_seconds = 0;
+};
+
+struct BatchOptions {
+  ProblemOptions problem;  ///< cost family, robust losses, gauge, exact-constraint weight
+  Algorithm algorithm = Algorithm::kLevenbergMarquardt;
+  SparseLibrary sparse_library = SparseLibrary::kSuiteSparse;
+  int num_threads = 2;
+  /// Iteration cap; hitting it is reported (converged = false), never silent.
+  int max_iterations = 200;
+  double max_seconds = 1e9;
+  /// Ceres' convergence tests: |Δcost|/cost < function_tolerance,
+  /// ‖x − Π(x − ∇)‖∞ < gradient_tolerance, ‖Δx‖ < parameter_tolerance·(‖x‖ + tol).
+  double function_tolerance = 1e-9;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-10;
+  InitialGuess initial_guess = InitialGuess::kFile;
+  datasets::Estimate initial_estimate;  ///< for kGiven, aligned with graph.nodes()
+  /// Score every iterate with the shared chi² for the trace (one pass over the edges per
+  /// iteration); false: IterationRecord::chi2 is left 0.
+  bool trace_chi2 = true;
+  /// Called after every iteration with its record (from the solving thread).
+  std::function<void(const IterationRecord&)> progress;
+};
+
+struct BatchResult {
+  datasets::Estimate initial;      ///< the start actually used
+  datasets::Estimate estimate;     ///< the final iterate
+  double initial_chi2 = 0;         ///< shared objective at the start
+  double final_chi2 = 0;           ///< shared objective at the end
+  double max_exact_violation = 0;  ///< max |r|∞ over exact edges at the end
+  int iterations = 0;              ///< iterations taken (Ceres' count, the start excluded)
+  int successful_iterations = 0;
+  /// Ceres reported CONVERGENCE (a tolerance met). false when it stopped at the
+  /// iteration or time cap (NO_CONVERGENCE) or failed.
+  bool converged = false;
+  std::string termination;               ///< Ceres' termination type, e.g. "CONVERGENCE"
+  std::string message;                   ///< Ceres' message, e.g. which tolerance was met
+  double gradient_max_norm = 0;          ///< ‖∇cost‖∞ at the final iterate
+  double seconds = 0;                    ///< whole solve (Ceres' total time)
+  double residual_jacobian_seconds = 0;  ///< residual + Jacobian evaluation (Ceres' summary)
+  double residual_seconds = 0;
+  double jacobian_seconds = 0;
+  double linear_solver_seconds = 0;
+  double initialization_seconds = 0;  ///< building the start (odometry / rotation-first)
+  Gauge gauge;
+  std::size_t parameter_blocks = 0;
+  std::size_t residual_blocks = 0;
+  std::vector<IterationRecord> trace;
+};
+
+/// Minimises the graph's objective from the chosen start. Throws std::invalid_argument
+/// on a graph it cannot pose (bad information, unanchorable component, wrong-sized
+/// start), std::runtime_error when Ceres fails to set up.
+BatchResult solve(const datasets::Graph& graph, const BatchOptions& options = {});
+
+/// Marginal covariances at `estimate` (normally BatchResult::estimate), on the problem
+/// `options` describes (same gauge, same robust losses).
+MarginalCovariances marginal_covariances(const datasets::Graph& graph,
+                                         const datasets::Estimate& estimate,
+                                         const BatchOptions& options,
+                                         const CovarianceOptions& covariance = {});
+
+}  // namespace smap::batch_ls

@@ -1,0 +1,6 @@
+smap_add_test_suite(smap_batch_ls_tests
+  SOURCES
+    cost_functions_test.cc
+    manifolds_test.cc
+    problem_test.cc
+  LIBS smap::batch_ls GTest::gmock)

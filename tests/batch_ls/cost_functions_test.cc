@@ -1,0 +1,327 @@
+#include "batch_ls/cost_functions.h"
+
+#include <ceres/gradient_checker.h>
+#include <ceres/numeric_diff_options.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <memory>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "batch_ls/manifolds.h"
+#include "geometry/errors2.h"
+#include "geometry/shapes.h"
+#include "test_graphs.h"
+
+namespace smap::batch_ls {
+namespace {
+
+using datasets::Graph;
+using datasets::NodeKind;
+
+TEST(SquareRootInformation, IsTheTransposedCholeskyFactor) {
+  std::mt19937 rng(3);
+  for (int n = 1; n <= 6; ++n) {
+    const Eigen::MatrixXd omega = testing::random_information(n, 0.1, true, rng);
+    const Eigen::MatrixXd S = square_root_information(omega);
+    EXPECT_LT((S.transpose() * S - omega).norm(), 1e-12 * omega.norm()) << "n = " << n;
+    // Upper triangular: S = Lᵀ with Ω = L Lᵀ.
+    EXPECT_EQ(S.triangularView<Eigen::StrictlyLower>().toDenseMatrix().norm(), 0.0);
+  }
+}
+
+TEST(SquareRootInformation, WhitensToTheChiSquareWhereTheLowerFactorDoesNot) {
+  // Ceres' pose-graph examples whiten with L (r̃ = L r); that gives rᵀLᵀLr, not rᵀΩr.
+  Eigen::Matrix3d omega;
+  omega << 400, 150, -60,  //
+      150, 300, 40,        //
+      -60, 40, 900;
+  const Eigen::Vector3d r(0.1, -0.2, 0.05);
+  const Eigen::MatrixXd S = square_root_information(omega);
+  const double chi2 = r.dot(omega * r);
+  EXPECT_NEAR((S * r).squaredNorm(), chi2, 1e-12 * chi2);
+  const Eigen::Matrix3d L = omega.llt().matrixL();
+  EXPECT_GT(std::abs((L * r).squaredNorm() - chi2), 1.0);
+}
+
+TEST(SquareRootInformation, AcceptsSemiDefiniteAndRejectsIndefinite) {
+  // Rank 2: the heading is not informed.
+  Eigen::Matrix3d psd = Eigen::Matrix3d::Zero();
+  psd.topLeftCorner<2, 2>() << 4, 1, 1, 3;
+  const Eigen::MatrixXd S = square_root_information(psd);
+  EXPECT_LT((S.transpose() * S - psd).norm(), 1e-12);
+
+  Eigen::Matrix3d indefinite = Eigen::Matrix3d::Identity();
+  indefinite(1, 1) = -1;
+  EXPECT_THROW(square_root_information(indefinite), std::invalid_argument);
+  Eigen::Matrix3d asymmetric = Eigen::Matrix3d::Identity();
+  asymmetric(0, 1) = 0.5;
+  EXPECT_THROW(square_root_information(asymmetric), std::invalid_argument);
+}
+
+// The manifold of each parameter block of an edge, as the problem sets it.
+std::vector<const ceres::Manifold*> manifolds_of(const Graph& graph, const datasets::Edge& edge) {
+  static const Pose2Manifold pose2;
+  static const Pose3Manifold pose3;
+  std::vector<const ceres::Manifold*> out;
+  for (const datasets::NodeId id : edge.nodes) {
+    const NodeKind kind = graph.node(id).kind;
+    out.push_back(kind == NodeKind::kPose2   ? static_cast<const ceres::Manifold*>(&pose2)
+                  : kind == NodeKind::kPose3 ? &pose3
+                                             : nullptr);
+  }
+  return out;
+}
+
+struct Evaluation {
+  Eigen::VectorXd residual;
+  std::vector<Eigen::MatrixXd> jacobians;  ///< tangent-space, one per block
+};
+
+Evaluation evaluate(const ceres::CostFunction& cost, const std::vector<const double*>& blocks,
+                    const std::vector<const ceres::Manifold*>& manifolds) {
+  const int rows = cost.num_residuals();
+  Evaluation e;
+  e.residual.resize(rows);
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> ambient;
+  std::vector<double*> pointers;
+  for (const int size : cost.parameter_block_sizes()) {
+    ambient.emplace_back(rows, size);
+  }
+  for (auto& m : ambient) pointers.push_back(m.data());
+  EXPECT_TRUE(cost.Evaluate(blocks.data(), e.residual.data(), pointers.data()));
+  for (std::size_t k = 0; k < ambient.size(); ++k) {
+    if (manifolds[k] == nullptr) {
+      e.jacobians.push_back(ambient[k]);
+      continue;
+    }
+    const int tangent = manifolds[k]->TangentSize();
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> plus(
+        manifolds[k]->AmbientSize(), tangent);
+    manifolds[k]->PlusJacobian(blocks[k], plus.data());
+    e.jacobians.push_back(ambient[k] * plus);
+  }
+  return e;
+}
+
+// Central differences of the residual along each tangent direction, through the manifold.
+std::vector<Eigen::MatrixXd> central_differences(
+    const ceres::CostFunction& cost, const std::vector<const double*>& blocks,
+    const std::vector<const ceres::Manifold*>& manifolds) {
+  const double h = 1e-6;
+  const int rows = cost.num_residuals();
+  std::vector<Eigen::MatrixXd> out;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    const int ambient = cost.parameter_block_sizes()[k];
+    const int tangent = manifolds[k] == nullptr ? ambient : manifolds[k]->TangentSize();
+    Eigen::MatrixXd J(rows, tangent);
+    for (int d = 0; d < tangent; ++d) {
+      Eigen::VectorXd plus(ambient), minus(ambient), delta = Eigen::VectorXd::Zero(tangent);
+      delta(d) = h;
+      const auto step = [&](const Eigen::VectorXd& dx, Eigen::VectorXd* out_x) {
+        if (manifolds[k] == nullptr) {
+          *out_x = Eigen::Map<const Eigen::VectorXd>(blocks[k], ambient) + dx;
+        } else {
+          manifolds[k]->Plus(blocks[k], dx.data(), out_x->data());
+        }
+      };
+      step(delta, &plus);
+      step(-delta, &minus);
+      std::vector<const double*> p = blocks;
+      Eigen::VectorXd r_plus(rows), r_minus(rows);
+      p[k] = plus.data();
+      cost.Evaluate(p.data(), r_plus.data(), nullptr);
+      p[k] = minus.data();
+      cost.Evaluate(p.data(), r_minus.data(), nullptr);
+      J.col(d) = (r_plus - r_minus) / (2 * h);
+    }
+    out.push_back(J);
+  }
+  return out;
+}
+
+struct Agreement {
+  double residual = 0;  ///< max |r_analytic − r_autodiff| / max(1, |r|)
+  double jacobian = 0;  ///< max |J_analytic − J_autodiff| / max(1, |J|)
+  std::size_t edges = 0;
+};
+
+// Analytic against autodiff on every edge of `graph` at `estimate`.
+Agreement compare_families(const Graph& graph, const datasets::Estimate& estimate) {
+  Agreement a;
+  for (std::size_t e = 0; e < graph.num_edges(); ++e) {
+    const datasets::Edge& edge = graph.edges()[e];
+    std::vector<const double*> blocks;
+    for (const datasets::NodeId id : edge.nodes)
+      blocks.push_back(estimate[graph.index_of(id)].data());
+    const auto manifolds = manifolds_of(graph, edge);
+    const auto analytic = create_cost_function(graph, e, {CostFamily::kAnalytic});
+    const auto autodiff = create_cost_function(graph, e, {CostFamily::kAutodiff});
+    const Evaluation x = evaluate(*analytic, blocks, manifolds);
+    const Evaluation y = evaluate(*autodiff, blocks, manifolds);
+    a.residual = std::max(a.residual, (x.residual - y.residual).cwiseAbs().maxCoeff() /
+                                          std::max(1.0, x.residual.cwiseAbs().maxCoeff()));
+    for (std::size_t k = 0; k < x.jacobians.size(); ++k) {
+      a.jacobian = std::max(a.jacobian, (x.jacobians[k] - y.jacobians[k]).cwiseAbs().maxCoeff() /
+                                            std::max(1.0, x.jacobians[k].cwiseAbs().maxCoeff()));
+    }
+    ++a.edges;
+  }
+  return a;
+}
+
+testing::SimulatedGraph rich_graph(unsigned seed) {
+  testing::Simulation s;
+  s.poses = 25;
+  s.loops = 8;
+  s.landmarks = 8;
+  s.pose_prior = true;
+  s.rectangle = true;
+  s.seed = seed;
+  return testing::simulate(s);
+}
+
+TEST(CostFunctions, AnalyticMatchesAutodiffOnEveryEdgeKind) {
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const testing::SimulatedGraph sim = rich_graph(seed);
+    // Every 2-D kind is present: odometry/loops, observations, priors, the rectangle.
+    std::set<std::string> kinds;
+    for (const auto& e : sim.graph.edges()) kinds.insert(datasets::to_string(e.kind));
+    ASSERT_EQ(kinds.size(), 4u);
+    for (const datasets::Estimate& at : {sim.graph.values(), sim.truth}) {
+      const Agreement a = compare_families(sim.graph, at);
+      EXPECT_EQ(a.edges, sim.graph.num_edges());
+      EXPECT_LT(a.residual, 1e-10) << "seed " << seed;
+      EXPECT_LT(a.jacobian, 1e-10) << "seed " << seed;
+    }
+  }
+}
+
+TEST(CostFunctions, JacobiansMatchCentralDifferencesAndGradientChecker) {
+  const testing::SimulatedGraph sim = rich_graph(4);
+  const Graph& graph = sim.graph;
+  const datasets::Estimate x = graph.values();
+  ceres::NumericDiffOptions numeric;
+  for (std::size_t e = 0; e < graph.num_edges(); ++e) {
+    const datasets::Edge& edge = graph.edges()[e];
+    std::vector<const double*> blocks;
+    for (const datasets::NodeId id : edge.nodes) blocks.push_back(x[graph.index_of(id)].data());
+    const auto manifolds = manifolds_of(graph, edge);
+    for (const CostFamily family : {CostFamily::kAnalytic, CostFamily::kAutodiff}) {
+      const auto cost = create_cost_function(graph, e, {family});
+      const Evaluation analytic = evaluate(*cost, blocks, manifolds);
+      const auto numeric_J = central_differences(*cost, blocks, manifolds);
+      for (std::size_t k = 0; k < blocks.size(); ++k) {
+        const double scale = std::max(1.0, analytic.jacobians[k].cwiseAbs().maxCoeff());
+        EXPECT_LT((analytic.jacobians[k] - numeric_J[k]).cwiseAbs().maxCoeff() / scale, 1e-7)
+            << datasets::to_string(edge.kind) << " edge " << e << " block " << k;
+      }
+      const ceres::GradientChecker checker(cost.get(), &manifolds, numeric);
+      ceres::GradientChecker::ProbeResults results;
+      EXPECT_TRUE(checker.Probe(blocks.data(), 1e-7, &results))
+          << to_string(family) << " " << datasets::to_string(edge.kind) << " edge " << e << "\n"
+          << results.error_log;
+    }
+  }
+}
+
+TEST(CostFunctions, ResidualIsTheWhitenedEdgeError) {
+  // r̃ᵀr̃ of each edge is its rᵀΩr, computed independently with the geometry error.
+  const testing::SimulatedGraph sim = rich_graph(5);
+  const Graph& graph = sim.graph;
+  const datasets::Estimate x = graph.values();
+  for (std::size_t e = 0; e < graph.num_edges(); ++e) {
+    const datasets::Edge& edge = graph.edges()[e];
+    std::vector<const double*> blocks;
+    for (const datasets::NodeId id : edge.nodes) blocks.push_back(x[graph.index_of(id)].data());
+    const auto cost = create_cost_function(graph, e);
+    Eigen::VectorXd r(cost->num_residuals());
+    ASSERT_TRUE(cost->Evaluate(blocks.data(), r.data(), nullptr));
+    Eigen::VectorXd error;
+    const auto pose = [&](std::size_t k) {
+      return geometry::Pose2d(blocks[k][0], blocks[k][1], blocks[k][2]);
+    };
+    const auto point = [&](std::size_t k) { return geometry::Point2d(blocks[k][0], blocks[k][1]); };
+    switch (edge.kind) {
+      case datasets::EdgeKind::kRelativePose2:
+        error = geometry::relative_pose_error(pose(0), pose(1), geometry::Pose2d(edge.z));
+        break;
+      case datasets::EdgeKind::kPosePoint2:
+        error = geometry::pose_point_error(pose(0), point(1), geometry::Point2d(edge.z));
+        break;
+      case datasets::EdgeKind::kPrior:
+        error = edge.z.size() == 3
+                    ? Eigen::VectorXd(geometry::pose_prior_error(pose(0), geometry::Pose2d(edge.z)))
+                    : Eigen::VectorXd(point(0) - geometry::Point2d(edge.z));
+        break;
+      default:
+        error =
+            geometry::rectangle(point(0), point(1), point(2), point(3)) - Eigen::Vector3d(edge.z);
+    }
+    const double chi2 = error.dot(edge.information * error);
+    EXPECT_NEAR(r.squaredNorm(), chi2, 1e-9 * std::max(1.0, chi2)) << "edge " << e;
+  }
+}
+
+TEST(CostFunctions, BadEdgesAreRejectedWithTheirLine) {
+  Graph graph;
+  for (int i = 0; i < 2; ++i) {
+    datasets::Node n;
+    n.id = i;
+    n.value = Eigen::Vector3d(i, 0, 0);
+    graph.add_node(n);
+  }
+  datasets::Edge edge;
+  edge.nodes = {0, 1};
+  edge.z = Eigen::Vector3d(1, 0, 0);
+  edge.information = Eigen::Matrix3d::Identity();
+  edge.information(2, 2) = -1;
+  edge.line = 7;
+  graph.add_edge(edge);
+  edge.nodes = {1, 1};
+  edge.information = Eigen::Matrix3d::Identity();
+  edge.line = 8;
+  graph.add_edge(edge);
+  try {
+    create_cost_function(graph, 0);
+    FAIL() << "an indefinite information matrix was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("line 7"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not positive semi-definite"), std::string::npos);
+  }
+  try {
+    create_cost_function(graph, 1);
+    FAIL() << "an edge from a node to itself was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("line 8"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CostFunctions, ExactEdgesUseTheConfiguredPenaltyWeight) {
+  testing::SimulatedGraph sim = rich_graph(6);
+  Graph& graph = sim.graph;
+  const std::size_t shape = graph.num_edges() - 1;
+  ASSERT_EQ(graph.edges()[shape].kind, datasets::EdgeKind::kShape);
+  graph.mutable_edge(shape).exact = true;
+  const datasets::Estimate x = graph.values();
+  std::vector<const double*> blocks;
+  for (const datasets::NodeId id : graph.edges()[shape].nodes) {
+    blocks.push_back(x[graph.index_of(id)].data());
+  }
+  CostOptions options;
+  options.exact_sqrt_weight = 250.0;
+  const auto cost = create_cost_function(graph, shape, options);
+  Eigen::Vector3d r;
+  ASSERT_TRUE(cost->Evaluate(blocks.data(), r.data(), nullptr));
+  const Eigen::Vector3d h = geometry::rectangle(
+      geometry::Point2d(blocks[0][0], blocks[0][1]), geometry::Point2d(blocks[1][0], blocks[1][1]),
+      geometry::Point2d(blocks[2][0], blocks[2][1]), geometry::Point2d(blocks[3][0], blocks[3][1]));
+  EXPECT_LT((r - 250.0 * h).norm(), 1e-12 * r.norm());
+}
+
+}  // namespace
+}  // namespace smap::batch_ls
