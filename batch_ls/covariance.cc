@@ -84,7 +84,10 @@ std::vector<std::size_t> requested(BatchProblem& problem, const CovarianceOption
 // The CHOLMOD workspace, started and finished with its owner.
 class Cholmod {
  public:
-  Cholmod() { cholmod_start(&common_); }
+  Cholmod() {
+    cholmod_start(&common_);
+    common_.print = 0;  // the library does not print; failures are thrown
+  }
   Cholmod(const Cholmod&) = delete;
   Cholmod& operator=(const Cholmod&) = delete;
   ~Cholmod() {

@@ -147,8 +147,12 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   const datasets::ObjectiveSummary objective = datasets::evaluate_objective(graph, result.estimate);
   result.final_chi2 = objective.chi2;
   result.max_exact_violation = objective.max_exact_violation;
-  result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-  result.successful_iterations = summary.num_successful_steps;
+  // summary.iterations holds iteration 0 (the start) and then one entry per iteration.
+  result.iterations =
+      summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  for (std::size_t k = 1; k < summary.iterations.size(); ++k) {
+    if (summary.iterations[k].step_is_successful) ++result.successful_iterations;
+  }
   result.converged = summary.termination_type == ceres::CONVERGENCE;
   result.termination = ceres::TerminationTypeToString(summary.termination_type);
   result.message = summary.message;

@@ -1,6 +1,10 @@
 smap_add_test_suite(smap_batch_ls_tests
   SOURCES
     cost_functions_test.cc
+    covariance_test.cc
+    initialization_test.cc
     manifolds_test.cc
     problem_test.cc
+    solve_test.cc
+    tum_test.cc
   LIBS smap::batch_ls GTest::gmock)

@@ -19,7 +19,8 @@ struct Simulation {
   int poses = 30;
   int loops = 10;
   int landmarks = 0;        ///< 2-D points, each seen by the poses within 4 m
-  double noise = 0.05;      ///< standard deviation of the measurement noise
+  double noise = 0.05;      ///< standard deviation of the measurement noise (0: exact)
+  double sigma = 0.05;      ///< the standard deviation the information matrices claim
   double start_noise = 0;   ///< extra noise on the node values (dead reckoning is kept)
   bool correlated = true;   ///< information with off-diagonal terms
   bool pose_prior = false;  ///< a prior on the first pose (pins the gauge)
@@ -72,7 +73,7 @@ inline SimulatedGraph simulate(const Simulation& s) {
     e.nodes = {i - 1, i};
     const g::Pose2d z = noisy(g::tail_to_tail(truth[i - 1], truth[i]));
     e.z = z;
-    e.information = random_information(3, s.noise, s.correlated, rng);
+    e.information = random_information(3, s.sigma, s.correlated, rng);
     edges.push_back(e);
     dead_reckoning.push_back(g::compose(dead_reckoning.back(), z));
   }
@@ -88,7 +89,7 @@ inline SimulatedGraph simulate(const Simulation& s) {
     e.kind = datasets::EdgeKind::kRelativePose2;
     e.nodes = {i, j};
     e.z = noisy(g::tail_to_tail(truth[i], truth[j]));
-    e.information = random_information(3, s.noise, s.correlated, rng);
+    e.information = random_information(3, s.sigma, s.correlated, rng);
     edges.push_back(e);
   }
   for (int i = 0; i < s.poses; ++i) {
@@ -142,7 +143,7 @@ inline SimulatedGraph simulate(const Simulation& s) {
       e.nodes = {i, 1000 + l};
       const g::Point2d z = g::transform_to(truth[i], points[l]);
       e.z = g::Point2d(z(0) + s.noise * noise(rng), z(1) + s.noise * noise(rng));
-      e.information = random_information(2, s.noise, s.correlated, rng);
+      e.information = random_information(2, s.sigma, s.correlated, rng);
       e.line = line++;
       out.graph.add_edge(e);
       ++seen;
@@ -153,7 +154,7 @@ inline SimulatedGraph simulate(const Simulation& s) {
     e.kind = datasets::EdgeKind::kPrior;
     e.nodes = {0};
     e.z = noisy(truth[0]);
-    e.information = random_information(3, s.noise, s.correlated, rng);
+    e.information = random_information(3, s.sigma, s.correlated, rng);
     e.line = line++;
     out.graph.add_edge(e);
   }
@@ -162,7 +163,7 @@ inline SimulatedGraph simulate(const Simulation& s) {
     e.kind = datasets::EdgeKind::kPrior;
     e.nodes = {1000 + 4};
     e.z = points[4] + g::Point2d(s.noise * noise(rng), s.noise * noise(rng));
-    e.information = random_information(2, s.noise, s.correlated, rng);
+    e.information = random_information(2, s.sigma, s.correlated, rng);
     e.line = line++;
     out.graph.add_edge(e);
   }

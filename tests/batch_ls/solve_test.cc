@@ -1,0 +1,274 @@
+#include "batch_ls/solve.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "batch_ls/initialization.h"
+#include "datasets/objective.h"
+#include "geometry/angle.h"
+#include "geometry/point2.h"
+#include "test_graphs.h"
+
+namespace smap::batch_ls {
+namespace {
+
+namespace g = smap::geometry;
+using datasets::Graph;
+
+double max_difference(const Graph& graph, const datasets::Estimate& a,
+                      const datasets::Estimate& b) {
+  double d = 0;
+  for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+    datasets::NodeValue diff = a[i] - b[i];
+    if (graph.nodes()[i].kind == datasets::NodeKind::kPose2) diff(2) = g::wrap_angle(diff(2));
+    d = std::max(d, diff.cwiseAbs().maxCoeff());
+  }
+  return d;
+}
+
+// For tests that compare iterates, not only chi²: a relative cost decrease says little
+// about the parameters near the optimum (a step that moves them by ε gains O(ε²)), so
+// stop on the gradient alone.
+BatchOptions tight() {
+  BatchOptions options;
+  options.function_tolerance = 0.0;
+  options.gradient_tolerance = 1e-11;
+  options.parameter_tolerance = 1e-15;
+  return options;
+}
+
+testing::SimulatedGraph loopy_graph(unsigned seed = 1) {
+  testing::Simulation s;
+  s.poses = 60;
+  s.loops = 25;
+  s.landmarks = 10;
+  s.start_noise = 0.1;
+  s.seed = seed;
+  return testing::simulate(s);
+}
+
+TEST(Solve, LinearProblemOptimumIsTheDenseNormalEquationsSolution) {
+  // Poses fixed, points free: every residual (observations R(φ_i)ᵀ(l − t_i) − z, point
+  // priors l − z) is linear in the points, so the optimum solves
+  //   Σ AᵀΩA l = Σ AᵀΩ c   with r = A l − c,
+  // assembled here densely and independently of the solver.
+  testing::Simulation s;
+  s.poses = 12;
+  s.loops = 0;
+  s.landmarks = 7;
+  s.noise = 0.1;
+  testing::SimulatedGraph sim = testing::simulate(s);
+  Graph& graph = sim.graph;
+  for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+    if (graph.nodes()[i].kind == datasets::NodeKind::kPose2) graph.mutable_node(i).fixed = true;
+  }
+  std::vector<int> column(graph.num_nodes(), -1);
+  int n = 0;
+  for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+    if (graph.nodes()[i].kind == datasets::NodeKind::kPoint2) {
+      column[i] = n;
+      n += 2;
+    }
+  }
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+  for (const datasets::Edge& e : graph.edges()) {
+    if (e.kind == datasets::EdgeKind::kRelativePose2) continue;  // both ends fixed
+    Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
+    Eigen::Vector2d c = e.z.head<2>();
+    std::size_t point = graph.index_of(e.nodes[0]);
+    if (e.kind == datasets::EdgeKind::kPosePoint2) {
+      const datasets::NodeValue& pose = graph.node(e.nodes[0]).value;
+      A = g::rotation2(pose(2)).transpose();
+      c += A * pose.head<2>();
+      point = graph.index_of(e.nodes[1]);
+    }
+    const int k = column[point];
+    N.block<2, 2>(k, k) += A.transpose() * e.information * A;
+    b.segment<2>(k) += A.transpose() * e.information * c;
+  }
+  const Eigen::VectorXd l = N.ldlt().solve(b);
+
+  for (const Algorithm algorithm :
+       {Algorithm::kLevenbergMarquardt, Algorithm::kGaussNewton, Algorithm::kDogleg}) {
+    BatchOptions options = tight();
+    options.algorithm = algorithm;
+    const BatchResult result = solve(graph, options);
+    EXPECT_TRUE(result.converged) << to_string(algorithm) << ": " << result.message;
+    double worst = 0;
+    for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+      if (column[i] < 0) continue;
+      worst = std::max(worst, (result.estimate[i] - l.segment<2>(column[i])).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-9) << to_string(algorithm);
+  }
+}
+
+TEST(Solve, WithoutLoopClosuresTheOptimumIsComposedOdometryAtZeroObjective) {
+  testing::Simulation s;
+  s.poses = 50;
+  s.loops = 0;
+  s.start_noise = 0.5;
+  const testing::SimulatedGraph sim = testing::simulate(s);
+  ASSERT_GT(datasets::chi2(sim.graph), 100.0);
+  const datasets::Estimate odometry = odometry_guess(sim.graph);
+  for (const Algorithm algorithm :
+       {Algorithm::kLevenbergMarquardt, Algorithm::kGaussNewton, Algorithm::kDogleg}) {
+    BatchOptions options;
+    options.algorithm = algorithm;
+    const BatchResult result = solve(sim.graph, options);
+    EXPECT_TRUE(result.converged) << to_string(algorithm) << ": " << result.message;
+    EXPECT_LT(result.final_chi2, 1e-12) << to_string(algorithm);
+    EXPECT_LT(max_difference(sim.graph, result.estimate, odometry), 1e-7) << to_string(algorithm);
+  }
+}
+
+TEST(Solve, ConvergesAndBothCostFamiliesReachTheSameOptimum) {
+  const testing::SimulatedGraph sim = loopy_graph();
+  BatchOptions options = tight();
+  const BatchResult analytic = solve(sim.graph, options);
+  options.problem.cost.family = CostFamily::kAutodiff;
+  const BatchResult autodiff = solve(sim.graph, options);
+  options.problem.cost.family = CostFamily::kAnalytic;
+  options.sparse_library = SparseLibrary::kEigen;
+  const BatchResult eigen = solve(sim.graph, options);
+  options.sparse_library = SparseLibrary::kSuiteSparse;
+  options.problem.pose2_manifold = false;
+  const BatchResult plain = solve(sim.graph, options);
+  for (const BatchResult* r : {&analytic, &autodiff, &eigen, &plain}) {
+    EXPECT_TRUE(r->converged) << r->message;
+    EXPECT_EQ(r->termination, "CONVERGENCE");
+    EXPECT_LT(r->final_chi2, r->initial_chi2);
+    EXPECT_NEAR(r->final_chi2, analytic.final_chi2, 1e-9 * analytic.final_chi2);
+    EXPECT_LT(max_difference(sim.graph, r->estimate, analytic.estimate), 1e-8);
+    EXPECT_GT(r->residual_jacobian_seconds, 0.0);
+  }
+  // The optimum is a stationary point of chi²: a finite-difference gradient vanishes.
+  const double h = 1e-6;
+  for (std::size_t i = 1; i < sim.graph.num_nodes(); i += 7) {
+    datasets::Estimate plus = analytic.estimate;
+    datasets::Estimate minus = analytic.estimate;
+    plus[i](0) += h;
+    minus[i](0) -= h;
+    EXPECT_LT(
+        std::abs(datasets::chi2(sim.graph, plus) - datasets::chi2(sim.graph, minus)) / (2 * h),
+        1e-5)
+        << "node " << i;
+  }
+}
+
+TEST(Solve, TraceStartsAtTheInitialChiSquareAndEndsAtTheFinalOne) {
+  const testing::SimulatedGraph sim = loopy_graph(2);
+  BatchOptions options;
+  std::size_t calls = 0;
+  options.progress = [&calls](const IterationRecord&) { ++calls; };
+  const BatchResult r = solve(sim.graph, options);
+  ASSERT_GE(r.trace.size(), 2u);
+  EXPECT_EQ(calls, r.trace.size());
+  EXPECT_EQ(r.trace.front().iteration, 0);
+  EXPECT_NEAR(r.trace.front().chi2, r.initial_chi2, 1e-9 * r.initial_chi2);
+  EXPECT_NEAR(r.trace.back().chi2, r.final_chi2, 1e-9 * r.final_chi2);
+  EXPECT_EQ(static_cast<int>(r.trace.size()), r.iterations + 1);
+  double accepted = r.trace.front().chi2;
+  for (const IterationRecord& it : r.trace) {
+    EXPECT_NEAR(it.objective, it.chi2, 1e-9 * it.chi2);  // no robust loss, no exact edge
+    if (it.iteration > 0 && it.step_accepted) {
+      EXPECT_LE(it.chi2, accepted * (1 + 1e-12));
+      accepted = it.chi2;
+    }
+  }
+}
+
+TEST(Solve, StoppingAtTheIterationCapIsReportedAsNotConverged) {
+  testing::Simulation s;
+  s.poses = 80;
+  s.loops = 30;
+  s.start_noise = 0.3;
+  const testing::SimulatedGraph sim = testing::simulate(s);
+  BatchOptions options;
+  options.max_iterations = 2;
+  const BatchResult r = solve(sim.graph, options);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.termination, "NO_CONVERGENCE");
+  EXPECT_EQ(r.iterations, 2);
+  EXPECT_GT(r.gradient_max_norm, 0.0);
+}
+
+TEST(Solve, EveryStartReachesTheSameOptimumOnAnEasyGraph) {
+  const testing::SimulatedGraph sim = loopy_graph(3);
+  const BatchResult file = solve(sim.graph, tight());
+  for (const InitialGuess start :
+       {InitialGuess::kOdometry, InitialGuess::kRotationFirst, InitialGuess::kGiven}) {
+    BatchOptions options = tight();
+    options.initial_guess = start;
+    options.initial_estimate = file.estimate;  // used by kGiven only
+    const BatchResult r = solve(sim.graph, options);
+    EXPECT_TRUE(r.converged) << to_string(start);
+    EXPECT_NEAR(r.final_chi2, file.final_chi2, 1e-8 * file.final_chi2) << to_string(start);
+    EXPECT_LT(max_difference(sim.graph, r.estimate, file.estimate), 1e-8) << to_string(start);
+    if (start == InitialGuess::kGiven) {
+      EXPECT_NEAR(r.initial_chi2, file.final_chi2, 1e-12 * file.final_chi2);  // the start used
+    }
+  }
+  BatchOptions bad;
+  bad.initial_guess = InitialGuess::kGiven;
+  bad.initial_estimate = datasets::Estimate(3);
+  EXPECT_THROW(solve(sim.graph, bad), std::invalid_argument);
+}
+
+TEST(Solve, HuberDownweightsAnOutlierLoopClosure) {
+  testing::Simulation s;
+  s.poses = 40;
+  s.loops = 10;
+  s.noise = 0.02;
+  s.sigma = 0.02;
+  testing::SimulatedGraph sim = testing::simulate(s);
+  // A false loop closure, 3 m and 1 rad off.
+  datasets::Edge outlier;
+  outlier.nodes = {5, 30};
+  outlier.z = g::tail_to_tail(g::Pose2d(sim.truth[5]), g::Pose2d(sim.truth[30])) +
+              g::Pose2d(3.0, -2.0, 1.0);
+  outlier.information = Eigen::Matrix3d::Identity() / (0.02 * 0.02);
+  sim.graph.add_edge(outlier);
+  const BatchResult plain = solve(sim.graph);
+  BatchOptions options;
+  options.problem.robust_loss[datasets::EdgeKind::kRelativePose2] = {LossKind::kHuber, 1.0};
+  const BatchResult huber = solve(sim.graph, options);
+  ASSERT_TRUE(plain.converged);
+  ASSERT_TRUE(huber.converged);
+  // Plain least squares minimises chi², so the robust solution cannot score better …
+  EXPECT_GE(huber.final_chi2, plain.final_chi2);
+  // … but it lies closer to the truth, and its traced objective is the robust one.
+  EXPECT_LT(max_difference(sim.graph, huber.estimate, sim.truth),
+            0.5 * max_difference(sim.graph, plain.estimate, sim.truth));
+  EXPECT_LT(huber.trace.back().objective, huber.trace.back().chi2);
+}
+
+TEST(Solve, ExactRectangleIsEnforcedByItsPenalty) {
+  testing::Simulation s;
+  s.poses = 30;
+  s.loops = 5;
+  s.landmarks = 6;
+  s.rectangle = true;
+  s.noise = 0.1;
+  s.sigma = 0.1;
+  testing::SimulatedGraph sim = testing::simulate(s);
+  const std::size_t shape = sim.graph.num_edges() - 1;
+  ASSERT_EQ(sim.graph.edges()[shape].kind, datasets::EdgeKind::kShape);
+  const BatchResult loose = solve(sim.graph);
+  sim.graph.mutable_edge(shape).exact = true;
+  const BatchResult exact = solve(sim.graph);
+  ASSERT_TRUE(exact.converged) << exact.message;
+  const double loose_violation =
+      datasets::edge_error(sim.graph, loose.estimate, shape).cwiseAbs().maxCoeff();
+  EXPECT_GT(loose_violation, 1e-4);
+  EXPECT_LT(exact.max_exact_violation, 1e-6);
+  EXPECT_LT(exact.max_exact_violation, 1e-3 * loose_violation);
+}
+
+}  // namespace
+}  // namespace smap::batch_ls
