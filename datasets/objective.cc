@@ -5,6 +5,7 @@
 #include <string>
 
 #include "geometry/errors2.h"
+#include "geometry/errors3.h"
 #include "geometry/shapes.h"
 
 namespace smap::datasets {
@@ -19,6 +20,9 @@ const NodeValue& value_of(const Graph& graph, const Estimate& estimate, NodeId i
 
 g::Pose2d pose2(const NodeValue& v) { return g::Pose2d(v(0), v(1), v(2)); }
 g::Point2d point2(const NodeValue& v) { return g::Point2d(v(0), v(1)); }
+// (x, y, z, qx, qy, qz, qw), the quaternion normalised as g2o does on reading.
+g::Pose3d pose3(const NodeValue& v) { return g::from_vector(g::Vec7<double>(v.head<7>())); }
+g::Point3d point3(const NodeValue& v) { return g::Point3d(v(0), v(1), v(2)); }
 
 // 3-D kinds (kRelativePose3, kPosePoint3, priors on pose3/point3) are scored here too,
 // with the errors of geometry/errors3.h.
@@ -93,9 +97,26 @@ double chi2(const Graph& graph) { return chi2(graph, graph.values()); }
 
 namespace {
 
-ErrorVector error_3d(const Graph& /*graph*/, const Estimate& /*estimate*/, const Edge& edge) {
+ErrorVector error_3d(const Graph& graph, const Estimate& estimate, const Edge& edge) {
+  const auto node = [&](std::size_t k) -> const NodeValue& {
+    return value_of(graph, estimate, edge.nodes[k]);
+  };
+  switch (edge.kind) {
+    case EdgeKind::kRelativePose3:
+      return g::relative_pose_error(pose3(node(0)), pose3(node(1)), pose3(edge.z));
+    case EdgeKind::kPosePoint3:
+      return g::pose_point_error(pose3(node(0)), point3(node(1)), point3(edge.z));
+    case EdgeKind::kPrior: {
+      const NodeKind kind = graph.node(edge.nodes[0]).kind;
+      if (kind == NodeKind::kPose3) return g::pose_prior_error(pose3(node(0)), pose3(edge.z));
+      if (kind == NodeKind::kPoint3) return ErrorVector(node(0) - edge.z);
+      break;
+    }
+    default:
+      break;
+  }
   throw std::invalid_argument(std::string("cannot score a ") + to_string(edge.kind) +
-                              " edge: 3-D errors (geometry/errors3.h) are not built in");
+                              " edge as a 3-D error");
 }
 
 }  // namespace
