@@ -118,4 +118,20 @@ Mat6<T> from_twice_vec_information(const Mat6<T>& information_2vec) {
   return out;
 }
 
+/// Information for the residual of Ceres' pose_graph_3d example that gives the same chi²
+/// as Ω does for g2o's error. That example's error for an edge with measurement z is
+///   e = [t_h − t_z; 2 vec(q_z ⊗ q_h⁻¹)]   (h = ⊖x_i ⊕ x_j; translation in frame i),
+/// and with q_z ⊗ q_h⁻¹ = q_z ⊗ q_E⁻¹ ⊗ q_z⁻¹ it is exactly e = B r, B = diag(R_z, −2 R_z),
+/// whenever w(q_E) ≥ 0 (the example does not choose the quaternion's sign; near the
+/// optimum w ≈ 1). Hence
+///   Ω_e = B⁻ᵀ Ω B⁻¹ = [[R_z Ω_tt R_zᵀ, −½ R_z Ω_tq R_zᵀ], [−½ R_z Ω_qt R_zᵀ, ¼ R_z Ω_qq R_zᵀ]].
+template <typename T>
+Mat6<T> to_pose_graph_3d_information(const Mat6<T>& information, const Pose3<T>& z) {
+  Mat6<T> B_inv_t = Mat6<T>::Zero();  // B⁻ᵀ = diag(R_z, −½ R_z)
+  const Mat3<T> R_z = z.rotation();
+  B_inv_t.template topLeftCorner<3, 3>() = R_z;
+  B_inv_t.template bottomRightCorner<3, 3>() = T(-0.5) * R_z;
+  return B_inv_t * information * B_inv_t.transpose();
+}
+
 }  // namespace smap::geometry

@@ -232,5 +232,26 @@ TEST(InformationConversion, TwiceVecIsTheRotationVectorToSecondOrder) {
   }
 }
 
+TEST(InformationConversion, PoseGraph3dInformationGivesG2osChiSquare) {
+  // Ceres' pose_graph_3d error, as its header states it: [p_ab − p̂_ab; 2 vec(q̂_ab ⊗ q_ab⁻¹)]
+  // with p_ab, q_ab the estimated relative pose in frame a. With Ω_e it scores g2o's chi².
+  test::Random rng(80);
+  for (int k = 0; k < kPoints; ++k) {
+    const Pose3d x_i = rng.pose3();
+    const Pose3d x_j = rng.pose3();
+    const Pose3d z = measurement(rng, x_i, x_j, k % 2 == 0);
+    const Pose3d h = tail_to_tail(x_i, x_j);
+    const Eigen::Quaterniond delta_q = z.q * h.q.conjugate();
+    if (delta_q.w() < 0) continue;  // the example's residual takes no sign choice
+    Vec6d e;
+    e << h.t - z.t, 2.0 * delta_q.vec();
+    const Vec6d r = relative_pose_error(x_i, x_j, z);
+    const Mat6d omega = random_information(rng);
+    const Mat6d omega_e = to_pose_graph_3d_information(omega, z);
+    EXPECT_NEAR(e.dot(omega_e * e), r.dot(omega * r), 1e-10 * (1 + r.dot(omega * r)));
+    EXPECT_EQ(omega_e.llt().info(), Eigen::Success);
+  }
+}
+
 }  // namespace
 }  // namespace smap::geometry
