@@ -222,7 +222,7 @@ TEST(InformationConversion, TwiceVecInformationGivesTheSameChiSquare) {
 
 TEST(InformationConversion, TwiceVecIsTheRotationVectorToSecondOrder) {
   // 2 vec(q) − Log(q) = (2 sin(θ/2) − θ) n ≈ −θ³/24 n: the [t; 2 vec(q)] error is [t; θ]
-  // up to third order, so Ω_2 is also the information of a [t; Log] error near the optimum.
+  // up to a third-order term, so Ω_2 is also the information of a [t; Log] error near the optimum.
   test::Random rng(79);
   for (const double theta : {1e-3, 1e-2, 1e-1}) {
     const Eigen::Vector3d n = rng.vector3(1.0).normalized();
