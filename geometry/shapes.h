@@ -6,11 +6,10 @@
 #include <Eigen/Core>
 
 #include "geometry/point2.h"
+#include "geometry/types3.h"
 
 namespace smap::geometry {
 
-template <typename T>
-using Vec3 = Eigen::Matrix<T, 3, 1>;
 template <typename T>
 using Mat32 = Eigen::Matrix<T, 3, 2>;
 
