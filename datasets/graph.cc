@@ -107,6 +107,12 @@ int error_size(const Edge& edge) {
   return 0;
 }
 
+void Graph::reserve(std::size_t nodes, std::size_t edges) {
+  nodes_.reserve(nodes);
+  index_.reserve(nodes);
+  edges_.reserve(edges);
+}
+
 void Graph::add_node(Node node) {
   if (index_.count(node.id) != 0) {
     throw std::invalid_argument("duplicate node id " + std::to_string(node.id));

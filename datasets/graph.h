@@ -106,6 +106,9 @@ class Graph {
   Graph() = default;
   explicit Graph(std::string source) : source_(std::move(source)) {}
 
+  /// Reserves room for `nodes` nodes and `edges` edges (readers know the line count).
+  void reserve(std::size_t nodes, std::size_t edges);
+
   /// Adds a node; throws std::invalid_argument on a duplicate id or a value of the
   /// wrong size or with a non-finite entry.
   void add_node(Node node);
