@@ -1,8 +1,16 @@
 # datasets/: the pose/constraint graph, g2o / TORO / iSAM I/O, the shared objective.
 include(${PROJECT_SOURCE_DIR}/cmake/SmapModule.cmake)
 add_library(smap_datasets STATIC
+  g2o.cc
   graph.cc
+  graph_builder.cc
+  information.cc
+  initial_guess.cc
+  io.cc
+  isam.cc
+  line_scanner.cc
   objective.cc
+  toro.cc
 )
 add_library(smap::datasets ALIAS smap_datasets)
 set_target_properties(smap_datasets PROPERTIES EXPORT_NAME datasets POSITION_INDEPENDENT_CODE ON)

@@ -12,8 +12,18 @@ namespace smap::datasets {
 
 enum class Format { kAuto, kG2o, kToro, kIsam };
 
+/// "auto", "g2o", "toro", "isam".
+const char* to_string(Format format);
+/// The inverse of to_string; throws std::invalid_argument for any other name.
+Format parse_format(std::string_view name);
+/// The format of a file: from the name's extension (.g2o, .graph, .isam.txt / .isam), else
+/// from the first tag that only one format uses (EDGE2 is both TORO's and iSAM's, with
+/// different information layouts, so it decides nothing). Throws ParseError when
+/// neither tells.
+Format detect_format(std::string_view text, const std::string& name);
+
 struct ReadOptions {
-  Format format = Format::kAuto;   ///< kAuto: from the extension, then from the first tag
+  Format format = Format::kAuto;   ///< kAuto: detect_format()
   bool skip_unknown_tags = false;  ///< count and skip unknown tags instead of failing
   /// Replace a non-positive-definite information matrix by its block-diagonal part
   /// (translation and rotation blocks; what SE-Sync effectively reads) and count it,
@@ -23,7 +33,8 @@ struct ReadOptions {
 
 /// What a read saw, beyond the graph itself.
 struct ReadReport {
-  Format format = Format::kAuto;
+  Format format = Format::kAuto;                    ///< the format read
+  std::size_t bytes = 0;                            ///< size of the text
   std::map<std::string, std::size_t> tags;          ///< tag → lines read
   std::map<std::string, std::size_t> skipped_tags;  ///< unknown tag → lines skipped
   std::size_t repaired_information = 0;             ///< edges repaired (repair_information)
@@ -41,7 +52,10 @@ Graph parse_graph(std::string_view text, const std::string& name, const ReadOpti
 /// Writes g2o (or TORO) with full precision so that read → write → read is bit-exact.
 /// Written to a temporary file beside `path` and renamed into place: no half-written
 /// output, even when interrupted. Throws std::runtime_error on I/O failure.
+/// kAuto: TORO for a .graph path, g2o otherwise. Throws std::invalid_argument for kIsam
+/// and for what the format cannot carry (datasets/g2o.h, datasets/toro.h).
 void write_graph(const Graph& graph, const std::string& path, Format format = Format::kG2o);
+/// The text write_graph writes (kAuto: g2o).
 std::string format_graph(const Graph& graph, Format format = Format::kG2o);
 
 }  // namespace smap::datasets

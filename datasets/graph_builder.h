@@ -1,0 +1,64 @@
+// What every reader shares: collecting a file's vertices and edges with their lines,
+// checking information matrices, and turning them into a Graph — node order = order of
+// the vertex lines, or, in files without vertex lines, order of first appearance with
+// the initial estimate composed along a spanning tree (datasets/initial_guess.h).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "datasets/graph.h"
+#include "datasets/io.h"
+#include "datasets/line_scanner.h"
+
+namespace smap::datasets {
+
+class GraphBuilder {
+ public:
+  /// Errors are reported through `scanner` (its file name and current line).
+  GraphBuilder(LineScanner& scanner, const ReadOptions& options, ReadReport& report);
+
+  /// A vertex line. Throws ParseError on a duplicate id.
+  void add_vertex(NodeId id, NodeKind kind, NodeValue value);
+  /// An edge line (`tag` for messages; it must outlive build()); `kinds` are the kinds
+  /// its nodes must have (the second is ignored for a one-node edge). Throws ParseError on
+  /// an edge from a node to itself.
+  void add_edge(std::string_view tag, Edge edge, std::array<NodeKind, 2> kinds);
+  /// A FIX line's id (applied in build(); an unknown id is an error there).
+  void add_fixed(NodeId id);
+
+  /// Checks that Ω is positive definite. If it is not: with options.repair_information and
+  /// split > 0, replaces it by its block-diagonal part (blocks [0, split), [split, n)) when
+  /// that is positive definite, and counts it; otherwise throws ParseError naming the line.
+  void check_information(Information& omega, int split);
+
+  /// Makes q = (qx, qy, qz, qw) of unit length. Throws ParseError when |q| < 1e-6 (a zero
+  /// quaternion) or ||q| − 1| > 1e-2 (not a rotation: a wrong column is likelier than a
+  /// rounding error). Within 1e-12 of unit length q is kept as written, so that a
+  /// normalised quaternion reads back bit-exact.
+  void normalise_quaternion(double* q) const;
+
+  /// The graph. Throws ParseError for an empty file, an edge whose node has no vertex line
+  /// (in files that have vertex lines), a node used as two kinds (in files without),
+  /// nodes that do not fit an edge's kind, or a FIX of an unknown id.
+  Graph build();
+
+ private:
+  [[noreturn]] void fail_at(std::size_t line, const std::string& message) const;
+  void create_nodes_from_edges(Graph& graph) const;
+
+  LineScanner& scanner_;
+  const ReadOptions& options_;
+  ReadReport& report_;
+  std::vector<Node> vertices_;
+  std::unordered_map<NodeId, std::size_t> vertex_index_;
+  std::vector<Edge> edges_;
+  std::vector<std::string_view> edge_tags_;
+  std::vector<std::array<NodeKind, 2>> edge_kinds_;
+  std::vector<std::pair<NodeId, std::size_t>> fixed_;  ///< id, line
+};
+
+}  // namespace smap::datasets

@@ -1,0 +1,167 @@
+#include "datasets/initial_guess.h"
+
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <deque>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "geometry/point2.h"
+#include "geometry/pose2.h"
+
+namespace smap::datasets {
+
+namespace {
+
+namespace g = smap::geometry;
+
+NodeValue root_value(NodeKind kind) {
+  NodeValue v = NodeValue::Zero(parameter_size(kind));
+  if (kind == NodeKind::kPose3) v(6) = 1.0;
+  return v;
+}
+
+g::Pose2d pose2(const NodeValue& v) { return g::Pose2d(v(0), v(1), v(2)); }
+
+struct Pose3 {
+  Eigen::Vector3d t;
+  Eigen::Quaterniond q;
+};
+
+Pose3 pose3(const NodeValue& v) {
+  return {Eigen::Vector3d(v(0), v(1), v(2)), Eigen::Quaterniond(v(6), v(3), v(4), v(5))};
+}
+
+NodeValue value3(const Pose3& p) {
+  NodeValue v(7);
+  const Eigen::Quaterniond q = p.q.normalized();
+  v << p.t, q.x(), q.y(), q.z(), q.w();
+  return v;
+}
+
+Pose3 compose3(const Pose3& a, const Pose3& b) { return {a.t + a.q * b.t, a.q * b.q}; }
+
+Pose3 inverse3(const Pose3& a) {
+  const Eigen::Quaterniond qi = a.q.conjugate();
+  return {-(qi * a.t), qi};
+}
+
+/// Value of node `to` from the value of node `from` through `edge` (which joins them).
+NodeValue follow(const Edge& edge, bool forward, const NodeValue& from) {
+  switch (edge.kind) {
+    case EdgeKind::kRelativePose2: {
+      const g::Pose2d z = pose2(edge.z);
+      const g::Pose2d x =
+          forward ? g::compose(pose2(from), z) : g::compose(pose2(from), g::inverse(z));
+      return NodeValue(x);
+    }
+    case EdgeKind::kPosePoint2: {
+      const g::Point2d z(edge.z(0), edge.z(1));
+      return NodeValue(g::transform_from(pose2(from), z));
+    }
+    case EdgeKind::kRelativePose3: {
+      const Pose3 z = pose3(edge.z);
+      return value3(compose3(pose3(from), forward ? z : inverse3(z)));
+    }
+    case EdgeKind::kPosePoint3: {
+      const Pose3 x = pose3(from);
+      const Eigen::Vector3d l = x.t + x.q.normalized() * Eigen::Vector3d(edge.z.head<3>());
+      return NodeValue(l);
+    }
+    case EdgeKind::kPrior:
+    case EdgeKind::kShape:
+      break;
+  }
+  return from;
+}
+
+}  // namespace
+
+Estimate spanning_tree_estimate(const Graph& graph) {
+  const std::size_t n = graph.num_nodes();
+  const std::vector<Node>& nodes = graph.nodes();
+  const std::vector<Edge>& edges = graph.edges();
+
+  // next_pose[i]: index of the pose after pose i in node order (n if none).
+  std::vector<std::size_t> next_pose(n, n);
+  std::size_t last = n;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_pose(nodes[i].kind)) continue;
+    if (last != n) next_pose[last] = i;
+    last = i;
+  }
+
+  // Traversable steps (edge, from, to, forward, cost) per node.
+  struct Step {
+    std::size_t edge;
+    std::size_t to;
+    bool forward;
+    int cost;
+  };
+  std::vector<std::vector<Step>> steps(n);
+  std::vector<std::optional<std::size_t>> prior(n);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const Edge& edge = edges[e];
+    if (edge.kind == EdgeKind::kPrior) {
+      const std::size_t i = graph.index_of(edge.nodes[0]);
+      if (!prior[i]) prior[i] = e;
+      continue;
+    }
+    if (edge.nodes.size() != 2) continue;
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    const std::size_t b = graph.index_of(edge.nodes[1]);
+    if (edge.kind == EdgeKind::kRelativePose2 || edge.kind == EdgeKind::kRelativePose3) {
+      const int cost = (next_pose[a] == b || next_pose[b] == a) ? 0 : 1;
+      steps[a].push_back({e, b, true, cost});
+      steps[b].push_back({e, a, false, cost});
+    } else if (edge.kind == EdgeKind::kPosePoint2 || edge.kind == EdgeKind::kPosePoint3) {
+      steps[a].push_back({e, b, true, 1});
+    }
+  }
+
+  Estimate values(n);
+  std::vector<bool> done(n, false);
+  std::vector<std::size_t> distance(n, std::numeric_limits<std::size_t>::max());
+  struct Reach {
+    std::size_t from;
+    const Step* step;
+  };
+  std::vector<std::optional<Reach>> parent(n);
+  std::deque<std::size_t> queue;
+  for (std::size_t root = 0; root < n; ++root) {
+    if (done[root]) continue;
+    distance[root] = 0;
+    parent[root].reset();
+    queue.push_back(root);
+    while (!queue.empty()) {
+      const std::size_t u = queue.front();
+      queue.pop_front();
+      if (done[u]) continue;
+      done[u] = true;
+      if (parent[u]) {
+        const Reach& r = *parent[u];
+        values[u] = follow(edges[r.step->edge], r.step->forward, values[r.from]);
+      } else if (prior[u]) {
+        values[u] = edges[*prior[u]].z;
+      } else {
+        values[u] = root_value(nodes[u].kind);
+      }
+      for (const Step& s : steps[u]) {
+        if (done[s.to]) continue;
+        const std::size_t d = distance[u] + static_cast<std::size_t>(s.cost);
+        if (d >= distance[s.to]) continue;
+        distance[s.to] = d;
+        parent[s.to] = Reach{u, &s};
+        if (s.cost == 0) {
+          queue.push_front(s.to);
+        } else {
+          queue.push_back(s.to);
+        }
+      }
+    }
+  }
+  return values;
+}
+
+}  // namespace smap::datasets

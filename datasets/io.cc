@@ -1,0 +1,217 @@
+#include "datasets/io.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "datasets/g2o.h"
+#include "datasets/isam.h"
+#include "datasets/line_scanner.h"
+#include "datasets/parse_error.h"
+#include "datasets/toro.h"
+
+namespace smap::datasets {
+
+namespace {
+
+bool ends_with(std::string_view s, std::string_view suffix) {
+  if (s.size() < suffix.size()) return false;
+  for (std::size_t k = 0; k < suffix.size(); ++k) {
+    const unsigned char a = static_cast<unsigned char>(s[s.size() - suffix.size() + k]);
+    if (std::tolower(a) != static_cast<unsigned char>(suffix[k])) return false;
+  }
+  return true;
+}
+
+Format format_from_name(std::string_view name) {
+  if (ends_with(name, ".g2o")) return Format::kG2o;
+  if (ends_with(name, ".graph")) return Format::kToro;
+  if (ends_with(name, ".isam.txt") || ends_with(name, ".isam")) return Format::kIsam;
+  return Format::kAuto;
+}
+
+Format format_from_tag(std::string_view tag) {
+  for (const std::string_view t : {"VERTEX_SE2", "EDGE_SE2", "VERTEX_XY", "EDGE_SE2_XY",
+                                   "VERTEX_SE3:QUAT", "EDGE_SE3:QUAT", "EDGE_PRIOR_SE2", "FIX"}) {
+    if (tag == t) return Format::kG2o;
+  }
+  if (tag == "VERTEX2") return Format::kToro;
+  for (const std::string_view t : {"ODOMETRY", "Constraint2", "LANDMARK", "EDGE3"}) {
+    if (tag == t) return Format::kIsam;
+  }
+  return Format::kAuto;
+}
+
+std::string system_error_text(int error) { return std::strerror(error); }
+
+std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ParseError(path, 0, "cannot read: is a directory");
+  }
+  errno = 0;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
+                                                       &std::fclose);
+  if (!file) throw ParseError(path, 0, "cannot open: " + system_error_text(errno));
+  std::string text;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec) text.reserve(static_cast<std::size_t>(size));
+  char buffer[1 << 16];
+  while (true) {
+    const std::size_t n = std::fread(buffer, 1, sizeof buffer, file.get());
+    text.append(buffer, n);
+    if (n < sizeof buffer) break;
+  }
+  if (std::ferror(file.get()) != 0) {
+    throw ParseError(path, 0, "cannot read: " + system_error_text(errno));
+  }
+  return text;
+}
+
+}  // namespace
+
+const char* to_string(Format format) {
+  switch (format) {
+    case Format::kAuto:
+      return "auto";
+    case Format::kG2o:
+      return "g2o";
+    case Format::kToro:
+      return "toro";
+    case Format::kIsam:
+      return "isam";
+  }
+  return "?";
+}
+
+Format parse_format(std::string_view name) {
+  for (const Format f : {Format::kAuto, Format::kG2o, Format::kToro, Format::kIsam}) {
+    if (name == to_string(f)) return f;
+  }
+  throw std::invalid_argument("unknown format '" + std::string(name) +
+                              "' (auto, g2o, toro or isam)");
+}
+
+Format detect_format(std::string_view text, const std::string& name) {
+  const Format by_name = format_from_name(name);
+  if (by_name != Format::kAuto) return by_name;
+  LineScanner in(text, name);
+  std::size_t first_line = 0;
+  std::string first_tag;
+  std::size_t edge2_line = 0;
+  while (in.next_line()) {
+    const Format f = format_from_tag(in.tag());
+    if (f != Format::kAuto) return f;
+    if (in.tag() == "EDGE2" && edge2_line == 0) edge2_line = in.line();
+    if (first_line == 0) {
+      first_line = in.line();
+      first_tag = std::string(in.tag());
+    }
+  }
+  if (first_line == 0) throw ParseError(name, 0, "empty file: no vertex or edge lines");
+  if (edge2_line != 0) {
+    throw ParseError(name, edge2_line,
+                     "cannot tell TORO from iSAM: EDGE2 is a tag of both (with different "
+                     "information layouts); name the file .graph or .isam.txt, or give the "
+                     "format");
+  }
+  throw ParseError(name, first_line, "cannot tell the format: no g2o, TORO or iSAM tag", first_tag);
+}
+
+Graph parse_graph(std::string_view text, const std::string& name, const ReadOptions& options,
+                  ReadReport* report) {
+  ReadReport local;
+  ReadReport& r = report != nullptr ? *report : local;
+  r = ReadReport{};
+  r.bytes = text.size();
+  r.format = options.format != Format::kAuto ? options.format : detect_format(text, name);
+  switch (r.format) {
+    case Format::kG2o:
+      return parse_g2o(text, name, options, r);
+    case Format::kToro:
+      return parse_toro(text, name, options, r);
+    case Format::kIsam:
+      return parse_isam(text, name, options, r);
+    case Format::kAuto:
+      break;
+  }
+  throw std::logic_error("parse_graph: no format");
+}
+
+Graph read_graph(const std::string& path, const ReadOptions& options, ReadReport* report) {
+  const std::string text = read_file(path);
+  return parse_graph(text, path, options, report);
+}
+
+std::string format_graph(const Graph& graph, Format format) {
+  switch (format) {
+    case Format::kAuto:
+    case Format::kG2o:
+      return format_g2o(graph);
+    case Format::kToro:
+      return format_toro(graph);
+    case Format::kIsam:
+      break;
+  }
+  throw std::invalid_argument("writing iSAM text is not supported (write g2o or TORO)");
+}
+
+void write_graph(const Graph& graph, const std::string& path, Format format) {
+  if (format == Format::kAuto) {
+    format = format_from_name(path) == Format::kToro ? Format::kToro : Format::kG2o;
+  }
+  const std::string text = format_graph(graph, format);
+
+  // A temporary file in the target's directory (same file system, so rename() is atomic),
+  // created exclusively; the umask applies to its mode as to any new file.
+  static std::atomic<unsigned> counter{0};
+  std::string temp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    temp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) break;
+  }
+  if (fd < 0) {
+    throw std::runtime_error("cannot write " + path + ": " + system_error_text(errno));
+  }
+  const auto fail = [&](const char* what) {
+    const int error = errno;
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw std::runtime_error(std::string("cannot ") + what + " " + path + ": " +
+                             system_error_text(error));
+  };
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) fail("sync");
+  if (::close(fd) != 0) {
+    const int error = errno;
+    ::unlink(temp.c_str());
+    throw std::runtime_error("cannot write " + path + ": " + system_error_text(error));
+  }
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    ::unlink(temp.c_str());
+    throw std::runtime_error("cannot rename into " + path + ": " + system_error_text(error));
+  }
+}
+
+}  // namespace smap::datasets
