@@ -25,6 +25,7 @@ struct TagLayout {
 /// as LF files); a line whose first token starts with '#' is a comment.
 class LineScanner {
  public:
+  /// `text` is viewed, not copied: it must outlive the scanner.
   LineScanner(std::string_view text, std::string name);
 
   /// Lines of the text whose first character is 'V', and the other non-empty lines: a

@@ -1,0 +1,15 @@
+# Tests of datasets/: one file per header, plus the public datasets of MANIFEST.md.
+smap_add_test_suite(smap_datasets_tests
+  SOURCES
+    g2o_test.cc
+    graph_builder_test.cc
+    graph_test.cc
+    information_test.cc
+    initial_guess_test.cc
+    io_test.cc
+    isam_test.cc
+    line_scanner_test.cc
+    manifest_test.cc
+    text_format_test.cc
+    toro_test.cc
+  LIBS smap::datasets)
