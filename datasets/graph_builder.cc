@@ -55,7 +55,7 @@ void GraphBuilder::add_vertex(NodeId id, NodeKind kind, NodeValue value) {
   vertices_.push_back(std::move(node));
 }
 
-void GraphBuilder::add_edge(std::string_view tag, Edge edge, std::array<NodeKind, 2> kinds) {
+void GraphBuilder::add_edge(std::string_view tag, Edge&& edge, std::array<NodeKind, 2> kinds) {
   if (edge.nodes.size() == 2 && edge.nodes[0] == edge.nodes[1]) {
     scanner_.fail(std::string(tag) + " from node " + std::to_string(edge.nodes[0]) + " to itself");
   }

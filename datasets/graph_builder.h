@@ -26,7 +26,7 @@ class GraphBuilder {
   /// An edge line (`tag` for messages; it must outlive build()); `kinds` are the kinds
   /// its nodes must have (the second is ignored for a one-node edge). Throws ParseError on
   /// an edge from a node to itself.
-  void add_edge(std::string_view tag, Edge edge, std::array<NodeKind, 2> kinds);
+  void add_edge(std::string_view tag, Edge&& edge, std::array<NodeKind, 2> kinds);
   /// A FIX line's id (applied in build(); an unknown id is an error there).
   void add_fixed(NodeId id);
 

@@ -22,23 +22,44 @@ Information from_upper_triangle(const double* upper, int n) {
 }
 
 Information from_sqrt_upper_triangle(const double* upper, int n) {
-  Information R = Information::Zero(n, n);
-  int k = 0;
+  // R(k, c) for k ≤ c is upper[offset(k) + c − k], offset(k) = k·n − k(k−1)/2.
+  const auto R = [&](int k, int c) { return upper[k * n - k * (k - 1) / 2 + c - k]; };
+  Information omega(n, n);
   for (int r = 0; r < n; ++r) {
-    for (int c = r; c < n; ++c) R(r, c) = upper[k++];
-  }
-  Information omega = R.transpose() * R;
-  // RᵀR is symmetric in exact arithmetic; make it so in floating point too.
-  for (int r = 0; r < n; ++r) {
-    for (int c = r + 1; c < n; ++c) omega(c, r) = omega(r, c);
+    for (int c = r; c < n; ++c) {
+      double sum = 0.0;  // (RᵀR)(r, c) = Σ_k R(k, r) R(k, c), k ≤ r ≤ c
+      for (int k = 0; k <= r; ++k) sum += R(k, r) * R(k, c);
+      omega(r, c) = sum;
+      omega(c, r) = sum;
+    }
   }
   return omega;
 }
 
+namespace {
+
+template <int N>
+bool cholesky_exists(const Information& omega) {
+  const Eigen::Matrix<double, N, N> fixed = omega;
+  return Eigen::LLT<Eigen::Matrix<double, N, N>>(fixed).info() == Eigen::Success;
+}
+
+}  // namespace
+
 bool is_positive_definite(const Information& omega) {
-  if (omega.rows() == 0) return false;
-  const Eigen::LLT<Information> llt(omega);
-  return llt.info() == Eigen::Success;
+  // Fixed-size factorisations for the sizes the formats use: this runs once per edge.
+  switch (omega.rows()) {
+    case 0:
+      return false;
+    case 2:
+      return cholesky_exists<2>(omega);
+    case 3:
+      return cholesky_exists<3>(omega);
+    case 6:
+      return cholesky_exists<6>(omega);
+    default:
+      return Eigen::LLT<Information>(omega).info() == Eigen::Success;
+  }
 }
 
 double smallest_eigenvalue(const Information& omega) {
@@ -62,18 +83,23 @@ Eigen::Matrix3d pose_frame_matrix2(double z_phi) {
   return D;
 }
 
-Information symmetrised(const Information& m) { return 0.5 * (m + m.transpose()); }
+template <int N>
+Information symmetrised(const Eigen::Matrix<double, N, N>& m) {
+  return Information(0.5 * (m + m.transpose()));
+}
 
 }  // namespace
 
 Information pose_frame_to_g2o_information2(const Information& omega, double z_phi) {
   const Eigen::Matrix3d D = pose_frame_matrix2(z_phi);
-  return symmetrised(D.transpose() * omega * D);
+  const Eigen::Matrix3d fixed = omega;
+  return symmetrised<3>(D.transpose() * fixed * D);
 }
 
 Information g2o_to_pose_frame_information2(const Information& omega_g2o, double z_phi) {
   const Eigen::Matrix3d D = pose_frame_matrix2(z_phi);
-  return symmetrised(D * omega_g2o * D.transpose());
+  const Eigen::Matrix3d fixed = omega_g2o;
+  return symmetrised<3>(D * fixed * D.transpose());
 }
 
 Eigen::Quaterniond quaternion_from_rpy(double roll, double pitch, double yaw) {
@@ -108,7 +134,8 @@ Information isam_to_g2o_information3(const Information& omega, double roll, doub
   Eigen::Matrix<double, 6, 6> D = Eigen::Matrix<double, 6, 6>::Zero();
   D.topLeftCorner<3, 3>() = quaternion_from_rpy(roll, pitch, yaw).toRotationMatrix();
   D.bottomRightCorner<3, 3>() = 2.0 * rpy_from_body_rate_jacobian(roll, pitch);
-  return symmetrised(D.transpose() * omega * D);
+  const Eigen::Matrix<double, 6, 6> fixed = omega;
+  return symmetrised<6>(D.transpose() * fixed * D);
 }
 
 }  // namespace smap::datasets

@@ -1,6 +1,7 @@
 #include "datasets/initial_guess.h"
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstddef>
 #include <deque>
 #include <limits>
@@ -92,15 +93,17 @@ Estimate spanning_tree_estimate(const Graph& graph) {
     last = i;
   }
 
-  // Traversable steps (edge, from, to, forward, cost) per node.
+  // Traversable steps out of every node, in edge order, stored compactly (one array
+  // indexed by first_step[node] .. first_step[node + 1]).
   struct Step {
     std::size_t edge;
     std::size_t to;
     bool forward;
     int cost;
   };
-  std::vector<std::vector<Step>> steps(n);
+  std::vector<std::size_t> first_step(n + 1, 0);
   std::vector<std::optional<std::size_t>> prior(n);
+  std::vector<std::array<std::size_t, 2>> ends(edges.size(), {n, n});
   for (std::size_t e = 0; e < edges.size(); ++e) {
     const Edge& edge = edges[e];
     if (edge.kind == EdgeKind::kPrior) {
@@ -112,11 +115,27 @@ Estimate spanning_tree_estimate(const Graph& graph) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
     const std::size_t b = graph.index_of(edge.nodes[1]);
     if (edge.kind == EdgeKind::kRelativePose2 || edge.kind == EdgeKind::kRelativePose3) {
-      const int cost = (next_pose[a] == b || next_pose[b] == a) ? 0 : 1;
-      steps[a].push_back({e, b, true, cost});
-      steps[b].push_back({e, a, false, cost});
+      ends[e] = {a, b};
+      ++first_step[a + 1];
+      ++first_step[b + 1];
     } else if (edge.kind == EdgeKind::kPosePoint2 || edge.kind == EdgeKind::kPosePoint3) {
-      steps[a].push_back({e, b, true, 1});
+      ends[e] = {a, b};
+      ++first_step[a + 1];
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) first_step[i + 1] += first_step[i];
+  std::vector<Step> steps(first_step[n]);
+  std::vector<std::size_t> fill(first_step.begin(), first_step.end() - 1);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const auto [a, b] = ends[e];
+    if (a == n) continue;
+    const EdgeKind kind = edges[e].kind;
+    if (kind == EdgeKind::kRelativePose2 || kind == EdgeKind::kRelativePose3) {
+      const int cost = (next_pose[a] == b || next_pose[b] == a) ? 0 : 1;
+      steps[fill[a]++] = {e, b, true, cost};
+      steps[fill[b]++] = {e, a, false, cost};
+    } else {
+      steps[fill[a]++] = {e, b, true, 1};
     }
   }
 
@@ -147,7 +166,8 @@ Estimate spanning_tree_estimate(const Graph& graph) {
       } else {
         values[u] = root_value(nodes[u].kind);
       }
-      for (const Step& s : steps[u]) {
+      for (std::size_t k = first_step[u]; k < first_step[u + 1]; ++k) {
+        const Step& s = steps[k];
         if (done[s.to]) continue;
         const std::size_t d = distance[u] + static_cast<std::size_t>(s.cost);
         if (d >= distance[s.to]) continue;
