@@ -1,5 +1,6 @@
 # compare/: metrics, reports and the `smap` command line.
 include(${PROJECT_SOURCE_DIR}/cmake/SmapModule.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/report.cmake)
 add_executable(smap
   cli/main.cc
   cli/info.cc
