@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "datasets/g2o.h"
-#include "datasets/information.h"
 #include "test_support.h"
 
 namespace smap::datasets {
@@ -81,10 +81,15 @@ TEST(FormatToro, ConvertsBackAndReadsBackToAFewUlps) {
   EXPECT_EQ(back.edges()[0].z, g.edges()[0].z);
   EXPECT_LT((back.edges()[0].information - g.edges()[0].information).norm(),
             1e-13 * g.edges()[0].information.norm());
-  // The written information is TORO's again: Ixx = 20, Iθθ = 900, Iyθ = 5.
+  // The written edge line carries TORO's numbers again: 20 3 40 900 -2 5.
   const std::string written = format_toro(g);
-  const Graph raw = parse(written, Format::kToro);
-  EXPECT_NEAR(g2o_to_pose_frame_information2(raw.edges()[0].information, 0.3)(0, 0), 20.0, 1e-12);
+  std::istringstream lines(written.substr(written.find("EDGE2")));
+  std::string tag;
+  double field[11];
+  lines >> tag;
+  for (double& x : field) lines >> x;
+  const double toro[6] = {20, 3, 40, 900, -2, 5};
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(field[5 + k], toro[k], 1e-12) << "entry " << k;
 }
 
 TEST(FormatToro, RejectsWhatTheFormatCannotCarry) {
