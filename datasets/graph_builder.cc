@@ -13,7 +13,8 @@ namespace smap::datasets {
 
 namespace {
 
-NodeValue placeholder_value(NodeKind kind) {
+// The value a node created from the edges holds until the spanning tree sets it.
+NodeValue unset_value(NodeKind kind) {
   NodeValue v = NodeValue::Zero(parameter_size(kind));
   if (kind == NodeKind::kPose3) v(6) = 1.0;  // identity quaternion (x, y, z, w)
   return v;
@@ -109,7 +110,7 @@ void GraphBuilder::create_nodes_from_edges(Graph& graph) const {
         Node node;
         node.id = id;
         node.kind = kind;
-        node.value = placeholder_value(kind);
+        node.value = unset_value(kind);
         node.line = edge.line;
         order.push_back(std::move(node));
       } else if (order[it->second].kind != kind) {

@@ -9,7 +9,7 @@ namespace {
 
 constexpr TagLayout kLine{"L", "", 0};
 
-// Drives a builder over a text of placeholder lines, one call per line.
+// Drives a builder over a text of tag-only lines, one call per line.
 struct Fixture {
   explicit Fixture(const std::string& text, ReadOptions o = {})
       : options(o), in(text, "b.txt"), builder(in, options, report) {}

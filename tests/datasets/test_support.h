@@ -1,4 +1,4 @@
-// Shared helpers of the datasets tests: parsing text in one call, catching the
+// What the datasets tests share: parsing text in one call, catching the
 // ParseError a bad input must raise, and locating the public datasets (SMAP_DATA_DIR).
 #pragma once
 
