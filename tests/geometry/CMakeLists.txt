@@ -1,0 +1,7 @@
+# geometry/ tests: the pose algebra's Jacobians against Ceres autodiff and central
+# differences, its identities, Gaussian propagation and the Jacobian check itself.
+smap_add_test_suite(smap_geometry_tests
+  SOURCES
+    angle_test.cc
+    pose2_test.cc
+  LIBS smap::geometry Ceres::ceres)

@@ -1,0 +1,87 @@
+// Shared by the geometry tests: seeded random 2-D poses and points that reach far from the
+// origin (|t| up to 1e4) with headings that often sit within 1e-6 of ±π, where wrapping
+// makes naive checks break; and the Jacobian-check settings used for the 2-D algebra.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "geometry/angle.h"
+#include "geometry/jacobian_check.h"
+#include "geometry/point2.h"
+#include "geometry/pose2.h"
+
+namespace smap::geometry::test_support {
+
+/// |t| of the sampled poses and points: log-uniform from 1e-3 to 1e4.
+inline double random_distance(std::mt19937_64& rng) {
+  return std::pow(10.0, std::uniform_real_distribution<double>(-3.0, 4.0)(rng));
+}
+
+/// A heading in (−π, π]: one draw in four within 1e-6 of π or of −π, the others uniform.
+inline double random_angle(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  if (unit(rng) < 0.25) {
+    const double offset = 1e-6 * unit(rng);
+    return unit(rng) < 0.5 ? kPi<double> - offset : -kPi<double> + offset;
+  }
+  return wrap_angle(std::uniform_real_distribution<double>(-kPi<double>, kPi<double>)(rng));
+}
+
+inline Point2d random_point(std::mt19937_64& rng) {
+  const double direction = std::uniform_real_distribution<double>(-kPi<double>, kPi<double>)(rng);
+  const double distance = random_distance(rng);
+  return Point2d(distance * std::cos(direction), distance * std::sin(direction));
+}
+
+inline Pose2d random_pose(std::mt19937_64& rng) {
+  const Point2d t = random_point(rng);
+  return Pose2d(t(0), t(1), random_angle(rng));
+}
+
+inline std::pair<Pose2d, Pose2d> random_pose_pair(std::mt19937_64& rng) {
+  const Pose2d a = random_pose(rng);
+  return {a, random_pose(rng)};
+}
+
+/// The angle difference a − b wrapped to (−π, π]: compares headings across the ±π seam.
+inline double angle_difference(double a, double b) { return wrap_angle(a - b); }
+
+/// 1e-9 relative, absolute below |J| = 1, the wrapped heading's differences wrapped.
+/// A difference of f rounds to ε|f|/h, and |f| reaches 2e4 here: Ridders' first step is 0.1
+/// (relative) rather than Ceres' 1e-2 so that this floor stays near 1e-10 (with 1e-2 the
+/// worst of 20000 points reaches 8e-10, too close to the bound).
+/// `angle_outputs`: the output rows that are headings ({2} for a pose, {} for a point).
+inline JacobianCheckOptions algebra_options(std::vector<int> angle_outputs) {
+  JacobianCheckOptions options;
+  options.ridders_initial_step = 0.1;
+  options.tolerance = 1e-9;
+  options.numeric_tolerance = 1e-9;
+  options.absolute_floor = 1.0;
+  options.angle_outputs = std::move(angle_outputs);
+  return options;
+}
+
+/// algebra_options for a function returning a pose (x, y, φ).
+inline JacobianCheckOptions pose_options() { return algebra_options({2}); }
+
+/// Plain central differences, h = 1e-6·max(1, |x_k|): their own error at |t| = 1e4 is
+/// ε|f|/h ≈ 2.2e-16 · 1e4 / 3e-6 ≈ 1e-6 (rounding) plus h²|f'''|/6 ≈ 1e-7 (truncation), so
+/// the bound is 1e-5 absolute below |J| = 1.
+inline JacobianCheckOptions central_options(std::vector<int> angle_outputs = {2}) {
+  JacobianCheckOptions options = algebra_options(std::move(angle_outputs));
+  options.numeric_method = NumericMethod::kCentral;
+  options.numeric_tolerance = 1e-5;
+  return options;
+}
+
+/// Keeps the worst errors in the test's XML output (--gtest_output=xml).
+inline void record(const JacobianReport& report) {
+  ::testing::Test::RecordProperty("summary", report.summary());
+}
+
+}  // namespace smap::geometry::test_support
