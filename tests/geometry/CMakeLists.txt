@@ -4,4 +4,7 @@ smap_add_test_suite(smap_geometry_tests
   SOURCES
     angle_test.cc
     pose2_test.cc
+    point2_test.cc
+    errors2_test.cc
+    jacobian_check_test.cc
   LIBS smap::geometry Ceres::ceres)
