@@ -7,4 +7,5 @@ smap_add_test_suite(smap_geometry_tests
     point2_test.cc
     errors2_test.cc
     jacobian_check_test.cc
+    gaussian_test.cc
   LIBS smap::geometry Ceres::ceres)
