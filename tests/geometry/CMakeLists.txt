@@ -8,4 +8,5 @@ smap_add_test_suite(smap_geometry_tests
     errors2_test.cc
     jacobian_check_test.cc
     gaussian_test.cc
+    propagate_autodiff_test.cc
   LIBS smap::geometry Ceres::ceres)

@@ -16,10 +16,12 @@
 #include <vector>
 
 #include "geometry/pose2.h"
+#include "tests/geometry/test_support.h"
 
 namespace smap::geometry {
 namespace {
 
+using test_support::compounding_expansion;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
@@ -134,29 +136,6 @@ Gaussian<6> compounding_input() {
   sigma << 0.1, 0.1, 5.0 * deg, 0.1, 0.1, 1.0 * deg;
   x.covariance = sigma.cwiseAbs2().asDiagonal();
   return x;
-}
-
-/// Value, J⊕ = [J1⊕ J2⊕] and the Hessians of x_ik = x_ij ⊕ x_jk, written out by hand from
-/// [paper §3.2.1] (inputs x_ij = (0, 1, 2), x_jk = (3, 4, 5)): only the heading φ_ij enters
-/// non-linearly, ∂²x_ik/∂φ² = −(x_jk c − y_jk s), ∂²x_ik/∂φ∂x_jk = −s, ∂²x_ik/∂φ∂y_jk = −c,
-/// ∂²y_ik/∂φ² = −(x_jk s + y_jk c), ∂²y_ik/∂φ∂x_jk = c, ∂²y_ik/∂φ∂y_jk = −s.
-QuadraticExpansion<3, 6> compounding_expansion(const Vector6d& x) {
-  const Pose2d x_ij = x.head<3>();
-  const Pose2d x_jk = x.tail<3>();
-  QuadraticExpansion<3, 6> e;
-  Mat3<double> J1, J2;
-  e.value = compose(x_ij, x_jk, &J1, &J2);
-  e.jacobian << J1, J2;
-  const double c = std::cos(x_ij(2));
-  const double s = std::sin(x_ij(2));
-  for (auto& H : e.hessians) H.setZero();
-  e.hessians[0](2, 2) = -(x_jk(0) * c - x_jk(1) * s);
-  e.hessians[0](2, 3) = e.hessians[0](3, 2) = -s;
-  e.hessians[0](2, 4) = e.hessians[0](4, 2) = -c;
-  e.hessians[1](2, 2) = -(x_jk(0) * s + x_jk(1) * c);
-  e.hessians[1](2, 3) = e.hessians[1](3, 2) = c;
-  e.hessians[1](2, 4) = e.hessians[1](4, 2) = -s;
-  return e;
 }
 
 /// 1e5 seeded samples of x_ij ⊕ x_jk.

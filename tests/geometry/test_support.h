@@ -1,6 +1,7 @@
 // Shared by the geometry tests: seeded random 2-D poses and points that reach far from the
 // origin (|t| up to 1e4) with headings that often sit within 1e-6 of ±π, where wrapping
-// makes naive checks break; and the Jacobian-check settings used for the 2-D algebra.
+// makes naive checks break; the Jacobian-check settings used for the 2-D algebra; and the
+// hand-derived second-order expansion of compounding.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "geometry/angle.h"
+#include "geometry/gaussian.h"
 #include "geometry/jacobian_check.h"
 #include "geometry/point2.h"
 #include "geometry/pose2.h"
@@ -77,6 +79,29 @@ inline JacobianCheckOptions central_options(std::vector<int> angle_outputs = {2}
   options.numeric_method = NumericMethod::kCentral;
   options.numeric_tolerance = 1e-5;
   return options;
+}
+
+/// Value, J⊕ = [J1⊕ J2⊕] and the Hessians of x_ik = x_ij ⊕ x_jk, written out by hand from
+/// [paper §3.2.1] (input entries 0–2 are x_ij, 3–5 x_jk): only the heading φ_ij enters
+/// non-linearly, ∂²x_ik/∂φ² = −(x_jk c − y_jk s), ∂²x_ik/∂φ∂x_jk = −s, ∂²x_ik/∂φ∂y_jk = −c,
+/// ∂²y_ik/∂φ² = −(x_jk s + y_jk c), ∂²y_ik/∂φ∂x_jk = c, ∂²y_ik/∂φ∂y_jk = −s.
+inline QuadraticExpansion<3, 6> compounding_expansion(const Eigen::Matrix<double, 6, 1>& x) {
+  const Pose2d x_ij = x.head<3>();
+  const Pose2d x_jk = x.tail<3>();
+  QuadraticExpansion<3, 6> e;
+  Mat3<double> J1, J2;
+  e.value = compose(x_ij, x_jk, &J1, &J2);
+  e.jacobian << J1, J2;
+  const double c = std::cos(x_ij(2));
+  const double s = std::sin(x_ij(2));
+  for (auto& H : e.hessians) H.setZero();
+  e.hessians[0](2, 2) = -(x_jk(0) * c - x_jk(1) * s);
+  e.hessians[0](2, 3) = e.hessians[0](3, 2) = -s;
+  e.hessians[0](2, 4) = e.hessians[0](4, 2) = -c;
+  e.hessians[1](2, 2) = -(x_jk(0) * s + x_jk(1) * c);
+  e.hessians[1](2, 3) = e.hessians[1](3, 2) = c;
+  e.hessians[1](2, 4) = e.hessians[1](4, 2) = -s;
+  return e;
 }
 
 /// Keeps the worst errors in the test's XML output (--gtest_output=xml).
