@@ -65,11 +65,14 @@ struct JacobianCheckOptions {
   /// Below this magnitude of the reference entry the error is measured absolutely.
   double absolute_floor = 1.0;
   NumericMethod numeric_method = NumericMethod::kRidders;
-  /// First step of Ridders' method, relative: h = ridders_initial_step · max(1, |x_k|)
-  /// (Ceres' default ridders_relative_initial_step_size).
-  double ridders_initial_step = 1e-2;
-  /// Step of kCentral, relative: h = central_step · max(1, |x_k|) (Ceres' default
-  /// relative_step_size).
+  /// First step of Ridders' method, in the input's own units (metres, radians); the later
+  /// steps halve it down to h/512. Absolute, not relative to |x_k| as in Ceres: the models of
+  /// a map depend on differences of positions, and a step that grows with the distance from
+  /// the origin overshoots their length scale (a landmark 0.5 m from a robot 100 m out).
+  /// Not too short either: a difference rounds to ε|f|/h, ~2e-11 for |f| = 1e4 at h = 0.1.
+  /// A model that changes over much less than 0.1 of its units needs a smaller first step.
+  double ridders_initial_step = 0.1;
+  /// Step of kCentral, in the input's units: error ≈ h² |f'''| / 6 + ε |f| / h.
   double central_step = 1e-6;
   /// Output rows that are angles wrapped to (−π, π]. Their finite differences are wrapped
   /// too, wrap(f_r(x + h) − f_r(x − h)), which is the difference of the continuous angle:
@@ -333,11 +336,10 @@ JacobianReport check_jacobians_at(const F& f, const Analytic& analytic,
         const double two_h = std::get<kI>(plus)(col) - std::get<kI>(minus)(col);
         return wrapped(evaluate(plus) - evaluate(minus)) / two_h;
       };
-      const double scale = std::max(1.0, std::abs(xk));
       const VecM numeric =
           options.numeric_method == NumericMethod::kRidders
-              ? jacobian_check_internal::ridders<kM>(diff, options.ridders_initial_step * scale)
-              : diff(options.central_step * scale);
+              ? jacobian_check_internal::ridders<kM>(diff, options.ridders_initial_step)
+              : diff(options.central_step);
       for (int row = 0; row < kM; ++row) {
         JacobianEntry entry;
         entry.input = static_cast<int>(kI);

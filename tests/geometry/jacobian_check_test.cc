@@ -202,6 +202,26 @@ TEST(CheckJacobians, RiddersIsMoreAccurateThanOneCentralDifference) {
   EXPECT_GT(central, 10.0 * ridders);
 }
 
+TEST(CheckJacobians, StepsAreAbsoluteSoDistantModelsOfDifferencesStayAccurate) {
+  // f = |l − t| with l 0.5 m from t, both 1e4 m from the origin: a first step relative to
+  // |x| (1e2 m) would overshoot the model's 0.5 m length scale; the absolute step does not.
+  const auto f = [](const auto& t, const auto& l) {
+    using T = typename std::decay_t<decltype(t)>::Scalar;
+    using std::sqrt;
+    const T dx = l(0) - t(0);
+    const T dy = l(1) - t(1);
+    return Eigen::Matrix<T, 1, 1>(sqrt(dx * dx + dy * dy));
+  };
+  const auto J = [](const Vec2d& t, const Vec2d& l) {
+    const Eigen::RowVector2d u = (l - t).normalized().transpose();
+    return std::make_pair(Eigen::RowVector2d(-u), u);
+  };
+  const Vec2d t(1e4, -1e4);
+  const Vec2d l = t + Vec2d(0.3, 0.4);
+  const JacobianReport report = check_jacobians(f, J, t, l);
+  EXPECT_TRUE(report.passed()) << report.summary();
+}
+
 /// A Jacobian that is wrong only where x0 > 1: the random check must find such a point.
 Eigen::Matrix2d wrong_where_x0_above_one(const Vec2d& x) {
   Eigen::Matrix2d J = polynomial_jacobian(x);

@@ -104,9 +104,7 @@ TEST(ExpandSecondOrderAutodiff, HessiansOfTheEdgeErrorAreTheDerivativesOfItsJaco
       for (int i = 0; i < 3; ++i) out.middleRows<6>(6 * i) = e.hessians[i];
       return out;
     };
-    JacobianCheckOptions options;
-    options.ridders_initial_step = 0.1;
-    total.merge(check_jacobians(jacobian_entries, hessians, x, options));
+    total.merge(check_jacobians(jacobian_entries, hessians, x));
   }
   EXPECT_EQ(total.points, 1000);
   EXPECT_TRUE(total.passed()) << total.summary();

@@ -53,14 +53,11 @@ inline std::pair<Pose2d, Pose2d> random_pose_pair(std::mt19937_64& rng) {
 /// The angle difference a − b wrapped to (−π, π]: compares headings across the ±π seam.
 inline double angle_difference(double a, double b) { return wrap_angle(a - b); }
 
-/// 1e-9 relative, absolute below |J| = 1, the wrapped heading's differences wrapped.
-/// A difference of f rounds to ε|f|/h, and |f| reaches 2e4 here: Ridders' first step is 0.1
-/// (relative) rather than Ceres' 1e-2 so that this floor stays near 1e-10 (with 1e-2 the
-/// worst of 20000 points reaches 8e-10, too close to the bound).
+/// 1e-9 relative, absolute below |J| = 1, the heading rows' differences wrapped; Ridders'
+/// default first step 0.1, whose rounding floor ε|f|/h stays near 1e-10 for |f| up to 2e4.
 /// `angle_outputs`: the output rows that are headings ({2} for a pose, {} for a point).
 inline JacobianCheckOptions algebra_options(std::vector<int> angle_outputs) {
   JacobianCheckOptions options;
-  options.ridders_initial_step = 0.1;
   options.tolerance = 1e-9;
   options.numeric_tolerance = 1e-9;
   options.absolute_floor = 1.0;
@@ -71,8 +68,8 @@ inline JacobianCheckOptions algebra_options(std::vector<int> angle_outputs) {
 /// algebra_options for a function returning a pose (x, y, φ).
 inline JacobianCheckOptions pose_options() { return algebra_options({2}); }
 
-/// Plain central differences, h = 1e-6·max(1, |x_k|): their own error at |t| = 1e4 is
-/// ε|f|/h ≈ 2.2e-16 · 1e4 / 3e-6 ≈ 1e-6 (rounding) plus h²|f'''|/6 ≈ 1e-7 (truncation), so
+/// Plain central differences, h = 1e-6: their own error with |f| up to 2e4 is
+/// ε|f|/h ≈ 2.2e-16 · 2e4 / 1e-6 ≈ 4e-6 (rounding) plus h²|f'''|/6 ≈ 1e-8 (truncation), so
 /// the bound is 1e-5 absolute below |J| = 1.
 inline JacobianCheckOptions central_options(std::vector<int> angle_outputs = {2}) {
   JacobianCheckOptions options = algebra_options(std::move(angle_outputs));
