@@ -9,4 +9,10 @@ smap_add_test_suite(smap_geometry_tests
     jacobian_check_test.cc
     gaussian_test.cc
     propagate_autodiff_test.cc
+    types3_test.cc
+    euler_zyz_test.cc
+    rpy_test.cc
+    pose3_test.cc
+    point3_test.cc
+    errors3_test.cc
   LIBS smap::geometry Ceres::ceres)
