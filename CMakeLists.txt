@@ -36,6 +36,7 @@ add_subdirectory(datasets)
 add_subdirectory(stochastic_map)
 add_subdirectory(batch_ls)
 add_subdirectory(compare)
+add_subdirectory(examples)
 
 if(SMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -15,3 +15,9 @@ target_compile_features(check_my_model PRIVATE cxx_std_17)
 if(TARGET smap_warnings)
   target_link_libraries(check_my_model PRIVATE smap_warnings)
 endif()
+
+# Further examples, one <module>.cmake file each.
+file(GLOB smap_example_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(part ${smap_example_parts})
+  include(${part})
+endforeach()
