@@ -3,6 +3,7 @@ include(${PROJECT_SOURCE_DIR}/cmake/SmapModule.cmake)
 add_library(smap_datasets STATIC
   graph.cc
   objective.cc
+  simulator.cc
 )
 add_library(smap::datasets ALIAS smap_datasets)
 set_target_properties(smap_datasets PROPERTIES EXPORT_NAME datasets POSITION_INDEPENDENT_CODE ON)
