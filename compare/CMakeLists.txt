@@ -1,1 +1,2 @@
 # compare/: metrics, reports and the smap command line (see CMakeLists.txt.planned).
+include(${CMAKE_CURRENT_SOURCE_DIR}/study.cmake)
