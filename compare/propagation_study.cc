@@ -319,7 +319,6 @@ std::string describe(const PropagationCase& c) {
 }
 
 std::vector<StudyRow> run_study(const StudyOptions& options) {
-  std::vector<PropagationCase> cases;
   std::vector<PropagationCase> relations;
   for (const int k : options.chain_links) {
     PropagationCase c;
@@ -334,6 +333,7 @@ std::vector<StudyRow> run_study(const StudyOptions& options) {
   }
   std::vector<StudyRow> rows;
   std::uint64_t index = 0;
+  const std::size_t total = relations.size() * options.sigma_phi_deg.size();
   for (PropagationCase c : relations) {
     for (const double deg : options.sigma_phi_deg) {
       c.sigma_phi = deg * kDegree;
@@ -346,6 +346,7 @@ std::vector<StudyRow> run_study(const StudyOptions& options) {
       row.exact = exact(c);
       row.mc = monte_carlo(c, options.samples, datasets::mix_seed(options.seed, index++));
       rows.push_back(row);
+      if (options.progress) options.progress(rows.size(), total);
     }
   }
   return rows;

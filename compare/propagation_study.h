@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -121,6 +122,8 @@ struct StudyOptions {
   double link_length = 1.0;
   std::size_t samples = 1000000;
   std::uint64_t seed = 1;
+  /// Called after each case with (cases done, cases in all), e.g. for a progress line.
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 /// Every case of the options (relations × σ_φ), each with its own seed derived from
