@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "datasets/simulator.h"
+#include "geometry/gaussian.h"
 
 namespace smap::compare {
 
@@ -141,42 +142,48 @@ Eigen::VectorXd stacked_mean(const Inputs& in) {
   return x;
 }
 
-// The second-order mean and both second-order covariance forms.
-Moments second_order_impl(const PropagationCase& c, bool as_printed) {
-  const Inputs in = inputs(c);
-  const Eigen::VectorXd x = stacked_mean(in);
-  const Eigen::MatrixXd C = in.variances.asDiagonal();
+// f(x̂), F and the Hessians at x, in geometry/gaussian.h's form.
+geometry::QuadraticExpansion<3, Eigen::Dynamic> expand(const PropagationCase& c,
+                                                       const Eigen::VectorXd& x) {
+  geometry::QuadraticExpansion<3, Eigen::Dynamic> f;
   Eigen::MatrixXd F;
-  Moments out;
-  out.mean = relation(c, x, &F);
-  out.covariance = F * C * F.transpose();
+  f.value = relation(c, x, &F);
+  f.jacobian = F;
   const std::vector<Eigen::MatrixXd> H = hessians(c, x);
-  Eigen::Vector3d trace_HC;
-  for (int i = 0; i < 3; ++i) trace_HC(i) = (H[i] * C).trace();
-  out.mean += 0.5 * trace_HC;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      out.covariance(i, j) +=
-          as_printed ? -0.25 * trace_HC(i) * trace_HC(j) : 0.5 * (H[i] * C * H[j] * C).trace();
-    }
-  }
-  return out;
+  for (std::size_t i = 0; i < 3; ++i) f.hessians[i] = H[i];
+  return f;
 }
+
+Moments moments_of(const geometry::Gaussian<3>& y) { return Moments{y.mean, y.covariance}; }
 
 }  // namespace
 
 Moments first_order(const PropagationCase& c) {
   const Inputs in = inputs(c);
+  geometry::Linearization<3, Eigen::Dynamic> f;
   Eigen::MatrixXd F;
-  Moments out;
-  out.mean = relation(c, stacked_mean(in), &F);
-  out.covariance = F * in.variances.asDiagonal() * F.transpose();
-  return out;
+  f.value = relation(c, stacked_mean(in), &F);
+  f.jacobian = F;
+  return moments_of(geometry::propagate_first_order(f, Eigen::MatrixXd(in.variances.asDiagonal())));
 }
 
-Moments second_order(const PropagationCase& c) { return second_order_impl(c, false); }
+Moments second_order(const PropagationCase& c) {
+  const Inputs in = inputs(c);
+  return moments_of(geometry::propagate_second_order(expand(c, stacked_mean(in)),
+                                                     Eigen::MatrixXd(in.variances.asDiagonal())));
+}
 
-Moments second_order_as_printed(const PropagationCase& c) { return second_order_impl(c, true); }
+Moments second_order_as_printed(const PropagationCase& c) {
+  const Inputs in = inputs(c);
+  const Eigen::MatrixXd C = in.variances.asDiagonal();
+  const geometry::QuadraticExpansion<3, Eigen::Dynamic> f = expand(c, stacked_mean(in));
+  // The second-order mean; the covariance F C Fᵀ − ¼ (F_xx C)(F_xx C)ᵀ, (F_xx C)_i = tr(H_i C).
+  Moments out = moments_of(geometry::propagate_second_order(f, C));
+  Eigen::Vector3d trace_HC;
+  for (std::size_t i = 0; i < 3; ++i) trace_HC(i) = (f.hessians[i] * C).trace();
+  out.covariance = f.jacobian * C * f.jacobian.transpose() - 0.25 * trace_HC * trace_HC.transpose();
+  return out;
+}
 
 Moments exact(const PropagationCase& c) {
   const Inputs in = inputs(c);

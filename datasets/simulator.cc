@@ -1,5 +1,6 @@
 #include "datasets/simulator.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include "geometry/angle.h"
 #include "geometry/point2.h"
 #include "geometry/pose2.h"
+#include "geometry/pose3.h"
 #include "geometry/shapes.h"
 
 namespace smap::datasets {
@@ -56,12 +58,15 @@ const char* to_string(World world) {
       return "manhattan";
     case World::kLandmarks:
       return "landmarks";
+    case World::kSphere:
+      return "sphere";
   }
   return "?";
 }
 
 std::optional<World> parse_world(std::string_view name) {
-  for (const World w : {World::kPaper, World::kRectangle, World::kManhattan, World::kLandmarks}) {
+  for (const World w :
+       {World::kPaper, World::kRectangle, World::kManhattan, World::kLandmarks, World::kSphere}) {
     if (name == to_string(w)) return w;
   }
   return std::nullopt;
@@ -88,6 +93,11 @@ SimulationOptions default_options(World world) {
       o.sigma_theta = 0.01;
       o.sigma_obs = 0.1;
       break;
+    case World::kSphere:
+      o.poses = 2500;
+      o.sigma_xy = 0.05;
+      o.sigma_theta = 0.01;
+      break;
   }
   return o;
 }
@@ -99,6 +109,8 @@ using g::Point2d;
 using g::Pose2d;
 
 NodeValue value_of(const Pose2d& x) { return NodeValue(x); }
+NodeValue value_of(const g::Pose3d& x) { return NodeValue(g::to_vector(x)); }
+g::Pose3d pose3_of(const NodeValue& v) { return g::from_vector(g::Vec7<double>(v)); }
 NodeValue value_of(const Point2d& p) { return NodeValue(p); }
 Pose2d pose_of(const NodeValue& v) { return Pose2d(v(0), v(1), v(2)); }
 Point2d point_of(const NodeValue& v) { return Point2d(v(0), v(1)); }
@@ -133,6 +145,43 @@ class Builder {
     const Point2d z = add_observation(from, id);
     set_estimate(id, value_of(g::transform_from(estimate_pose(from), z)));
     return id;
+  }
+
+  /// A 3-D pose known exactly (the first pose).
+  NodeId add_pose3(const g::Pose3d& truth) { return add_node(NodeKind::kPose3, value_of(truth)); }
+
+  /// A new 3-D pose reached by odometry from `from`, estimate (estimate of `from`) ⊕ z.
+  NodeId add_odometry_pose3(NodeId from, const g::Pose3d& truth) {
+    const NodeId id = add_node(NodeKind::kPose3, value_of(truth));
+    const g::Pose3d z = add_relative_pose3(from, id);
+    g::Pose3d x = g::compose(pose3_of(sim_.graph.node(from).value), z);
+    x.q.normalize();
+    set_estimate(id, value_of(x));
+    return id;
+  }
+
+  /// EDGE_SE3:QUAT i → j: z = h ⊕ w, w = (δt, q_w), δt ~ N(0, σ_xy² I),
+  /// q_w = (√(1 − |v|²), v), v ~ N(0, (σ_θ/2)² I); Ω = diag(σ_xy⁻² I, 4 σ_θ⁻² I).
+  g::Pose3d add_relative_pose3(NodeId i, NodeId j) {
+    const g::Pose3d h =
+        g::tail_to_tail(pose3_of(sim_.truth.node(i).value), pose3_of(sim_.truth.node(j).value));
+    const double sxy = options_.sigma_xy;
+    const double sv = 0.5 * options_.sigma_theta;
+    g::Pose3d w;
+    w.t = g::Vec3<double>(sxy * noise_.normal(), sxy * noise_.normal(), sxy * noise_.normal());
+    g::Vec3<double> v;
+    do {  // |v| < 1 for a unit quaternion; only redrawn for σ_θ of order one radian
+      v = g::Vec3<double>(sv * noise_.normal(), sv * noise_.normal(), sv * noise_.normal());
+    } while (v.squaredNorm() >= 1.0);
+    w.q = g::Quaternion<double>(std::sqrt(1.0 - v.squaredNorm()), v(0), v(1), v(2));
+    g::Pose3d z = g::compose(h, w);
+    z.q.normalize();
+    Information omega = Eigen::Matrix<double, 6, 6>::Zero();
+    omega.diagonal() << Eigen::Vector3d::Constant(1.0 / (sxy * sxy)),
+        Eigen::Vector3d::Constant(1.0 / (sv * sv));
+    add_edge(EdgeKind::kRelativePose3, {i, j}, Measurement(g::to_vector(z)),
+             Measurement(g::to_vector(h)), omega);
+    return z;
   }
 
   Pose2d true_pose(NodeId id) const { return pose_of(sim_.truth.node(id).value); }
@@ -231,7 +280,7 @@ void validate(const SimulationOptions& o) {
   require(positive(o.sigma_xy), "sigma_xy must be > 0, is " + std::to_string(o.sigma_xy));
   require(positive(o.sigma_theta), "sigma_theta must be > 0, is " + std::to_string(o.sigma_theta));
   require(positive(o.sigma_obs), "sigma_obs must be > 0, is " + std::to_string(o.sigma_obs));
-  if (o.world == World::kManhattan || o.world == World::kLandmarks) {
+  if (o.world == World::kManhattan || o.world == World::kLandmarks || o.world == World::kSphere) {
     require(o.poses >= 2, "poses must be >= 2, is " + std::to_string(o.poses));
   }
   if (o.world == World::kManhattan) {
@@ -395,6 +444,41 @@ void landmark_world(Builder& b, const SimulationOptions& o, RandomStream& rng) {
   }
 }
 
+// Sphere world (sphere2500-like): a spiral of laps around a sphere. Each step: the new
+// pose, its odometry from the previous one (the creator), then the loop closure from the
+// pose one lap earlier.
+void sphere_world(Builder& b, const SimulationOptions& o) {
+  const int per_lap = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(o.poses))));
+  const double radius = per_lap / (2.0 * g::kPi<double>);
+  const auto pose_at = [&](int k) {
+    const double azimuth = 2.0 * g::kPi<double> * (k % per_lap) / per_lap;
+    const double elevation = -0.5 * g::kPi<double> + g::kPi<double> * k / (o.poses - 1);
+    // x axis along the radius, z axis towards increasing elevation (up the sphere).
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(azimuth, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(-elevation, Eigen::Vector3d::UnitY()))
+                                  .toRotationMatrix();
+    g::Pose3d x;
+    x.q = g::Quaternion<double>(R);
+    x.q.normalize();
+    x.t = radius * R.col(0);
+    return x;
+  };
+  // The first pose is the world frame (the gauge of docs/ARCHITECTURE.md): the spiral is
+  // expressed relative to its first pose.
+  const g::Pose3d origin_inverse = g::inverse(pose_at(0));
+  const auto true_pose = [&](int k) {
+    g::Pose3d x = g::compose(origin_inverse, pose_at(k));
+    x.q.normalize();
+    return x;
+  };
+  NodeId previous = b.add_pose3(true_pose(0));
+  for (int k = 1; k < o.poses; ++k) {
+    const NodeId current = b.add_odometry_pose3(previous, true_pose(k));
+    if (k >= per_lap) b.add_relative_pose3(current - per_lap, current);
+    previous = current;
+  }
+}
+
 }  // namespace
 
 Simulation simulate(const SimulationOptions& options) {
@@ -416,6 +500,9 @@ Simulation simulate(const SimulationOptions& options) {
       break;
     case World::kLandmarks:
       landmark_world(builder, options, world);
+      break;
+    case World::kSphere:
+      sphere_world(builder, options);
       break;
   }
   return builder.take();

@@ -1,6 +1,7 @@
 // Seeded synthetic datasets with their ground truth: the paper's developed example
 // (§2.3, §5) and its rectangle constraint (§5, Fig. 6), a Manhattan-grid pose graph with
-// loop closures (M3500-like) and a 2-D landmark world (Victoria-Park-like).
+// loop closures (M3500-like), a 2-D landmark world (Victoria-Park-like) and a 3-D pose
+// graph on a sphere (sphere2500-like).
 //
 // Every measurement is drawn from the noise model its information matrix describes
 // (Ω = C(v)⁻¹), in the error the edge kind defines (geometry/errors2.h), so that the
@@ -51,17 +52,19 @@ std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t stream);
 ///   kManhattan  a pose graph on a Manhattan grid with loop closures (M3500-like).
 ///   kLandmarks  a robot among point landmarks with a range-limited sensor
 ///               (Victoria-Park-like).
-enum class World : std::uint8_t { kPaper, kRectangle, kManhattan, kLandmarks };
+///   kSphere     3-D poses spiralling around a sphere, lap by lap, each linked to the
+///               pose one lap earlier (sphere2500-like).
+enum class World : std::uint8_t { kPaper, kRectangle, kManhattan, kLandmarks, kSphere };
 
 const char* to_string(World world);
-/// "paper", "rectangle", "manhattan", "landmarks"; nullopt for any other name.
+/// "paper", "rectangle", "manhattan", "landmarks", "sphere"; nullopt for any other name.
 std::optional<World> parse_world(std::string_view name);
 
 struct SimulationOptions {
   World world = World::kManhattan;
   std::uint64_t seed = 1;
-  /// Robot poses (kManhattan, kLandmarks; ≥ 2). The paper and rectangle worlds have two
-  /// poses by construction and ignore it.
+  /// Robot poses (kManhattan, kLandmarks, kSphere; ≥ 2). The paper and rectangle worlds
+  /// have two poses by construction and ignore it.
   int poses = 500;
 
   /// Odometry and loop-closure noise, in the measurement's frame: z = h ⊕ w with
@@ -70,6 +73,10 @@ struct SimulationOptions {
   /// translation noise is unchanged by the rotation in ⊖). Metres and radians.
   double sigma_xy = 0.05;
   double sigma_theta = 0.01;
+  /// In 3-D (EDGE_SE3:QUAT, kSphere) likewise z = h ⊕ w, w = (δt, q_w) with
+  /// δt ~ N(0, σ_xy² I) and q_w = (√(1 − |v|²), v), v ~ N(0, (σ_θ/2)² I) (a rotation by about
+  /// σ_θ per axis): g2o's error at the truth, [t; vec(q)] of w⁻¹ = [−R_wᵀ δt; −v], is then
+  /// N(0, diag(σ_xy² I, σ_θ²/4 I)) and Ω = diag(σ_xy⁻² I, 4 σ_θ⁻² I).
   /// Pose→point observation noise (EDGE_SE2_XY): z = R(φ)ᵀ(l − t) + v,
   /// v ~ N(0, σ_obs² I), metres.
   double sigma_obs = 0.1;
@@ -96,6 +103,11 @@ struct SimulationOptions {
   double step_length = 1.0;
   double turn_sigma = 0.2;
 
+  /// kSphere: ⌈√poses⌉ poses per lap on a sphere of radius (poses per lap)/(2π) metres
+  /// (unit steps at the equator); pose k sits at azimuth 2π k/(per lap) and elevation
+  /// rising from −90° to +90° over all poses, its x axis along the radius. Edges: k−1 → k
+  /// (odometry) and k − (per lap) → k (the loop closure one lap down).
+
   /// kRectangle: 0 for the paper's exact rectangle (C(v) = 0, Edge::exact, Ω = I unused),
   /// else a loose rectangle with C(v) = σ² I.
   double rectangle_sigma = 0.0;
@@ -106,12 +118,12 @@ struct SimulationOptions {
 SimulationOptions default_options(World world);
 
 /// A simulated dataset. `graph`: the noisy measurements; node values by dead reckoning
-/// (poses: pose 0 at its true value, then the measured odometry composed) and from the
-/// first observation (points: transform_from(pose estimate, z)). `truth`: the same nodes
-/// (ids, order) at their true values and the same edges (order, information) with
-/// noise-free measurements z = h(truth), so chi²(truth) = 0 up to round-off.
-/// Nodes and edges are in arrival order: node ids 0, 1, … in creation order, and each
-/// node's creating edge (odometry, first observation) before any other edge that uses it.
+/// (poses: pose 0 at its true value, the world frame, then the measured odometry composed) and from
+/// the first observation (points: transform_from(pose estimate, z)). `truth`: the same nodes (ids,
+/// order) at their true values and the same edges (order, information) with noise-free measurements
+/// z = h(truth), so chi²(truth) = 0 up to round-off. Nodes and edges are in arrival order: node ids
+/// 0, 1, … in creation order, and each node's creating edge (odometry, first observation) before
+/// any other edge that uses it.
 struct Simulation {
   Graph graph;
   Graph truth;

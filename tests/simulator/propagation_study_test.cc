@@ -4,7 +4,11 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <type_traits>
 #include <vector>
+
+#include "geometry/pose2.h"
+#include "geometry/propagate_autodiff.h"
 
 namespace smap::compare {
 namespace {
@@ -111,6 +115,33 @@ TEST(PropagationRelation, HessiansMatchCentralDifferencesOfTheJacobian) {
     }
     for (int i = 0; i < 3; ++i) EXPECT_LT((H[i] - H[i].transpose()).norm(), 1e-12);
     EXPECT_EQ(H[2].norm(), 0.0);  // the angle is linear
+  }
+}
+
+TEST(PropagationRelation, HessiansMatchNestedJetAutodiff) {
+  // geometry/propagate_autodiff.h differentiates the pose algebra twice by a Jet of Jets:
+  // an autodiff check independent of the Jet-over-J⊕ route of hessians().
+  const auto chain3 = [](const auto& x) {
+    using T = typename std::decay_t<decltype(x)>::Scalar;
+    const geometry::Pose2<T> a(x.template segment<3>(0));
+    const geometry::Pose2<T> b(x.template segment<3>(3));
+    const geometry::Pose2<T> c(x.template segment<3>(6));
+    return geometry::compose(geometry::compose(a, b), c);
+  };
+  const auto t2t = [](const auto& x) {
+    using T = typename std::decay_t<decltype(x)>::Scalar;
+    return geometry::tail_to_tail(geometry::Pose2<T>(x.template head<3>()),
+                                  geometry::Pose2<T>(x.template tail<3>()));
+  };
+  const Eigen::Matrix<double, 9, 1> x3 = generic_point(chain(3, 5.0));
+  const Eigen::Matrix<double, 6, 1> x2 = generic_point(tail_to_tail(5.0));
+  const auto e3 = geometry::expand_second_order_autodiff(chain3, x3);
+  const auto e2 = geometry::expand_second_order_autodiff(t2t, x2);
+  const std::vector<Eigen::MatrixXd> H3 = hessians(chain(3, 5.0), x3);
+  const std::vector<Eigen::MatrixXd> H2 = hessians(tail_to_tail(5.0), x2);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_LT((H3[i] - e3.hessians[i]).cwiseAbs().maxCoeff(), 1e-14) << "output " << i;
+    EXPECT_LT((H2[i] - e2.hessians[i]).cwiseAbs().maxCoeff(), 1e-14) << "output " << i;
   }
 }
 

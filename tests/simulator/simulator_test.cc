@@ -29,11 +29,12 @@ SimulationOptions small(World world, std::uint64_t seed = 7) {
   o.seed = seed;
   if (world == World::kManhattan) o.poses = 400;
   if (world == World::kLandmarks) o.poses = 300;
+  if (world == World::kSphere) o.poses = 400;
   return o;
 }
 
 const std::vector<World> kAllWorlds = {World::kPaper, World::kRectangle, World::kManhattan,
-                                       World::kLandmarks};
+                                       World::kLandmarks, World::kSphere};
 
 // Sum of the error sizes of the weighted (non-exact) edges: the chi-square degrees of freedom.
 int degrees_of_freedom(const Graph& graph) {
@@ -116,6 +117,7 @@ TEST(MixSeed, GivesDistinctStreams) {
 TEST(World, NamesRoundTrip) {
   for (const World w : kAllWorlds) EXPECT_EQ(parse_world(to_string(w)), w);
   EXPECT_FALSE(parse_world("sphere2500").has_value());
+  EXPECT_FALSE(parse_world("Paper").has_value());
   EXPECT_FALSE(parse_world("").has_value());
 }
 
@@ -141,7 +143,7 @@ TEST(Simulate, DifferentSeedsGiveDifferentMeasurements) {
 }
 
 TEST(Simulate, NoiseLevelsDoNotChangeTheWorld) {
-  for (const World w : {World::kManhattan, World::kLandmarks}) {
+  for (const World w : {World::kManhattan, World::kLandmarks, World::kSphere}) {
     SCOPED_TRACE(to_string(w));
     SimulationOptions quiet = small(w, 5);
     SimulationOptions loud = quiet;
@@ -176,8 +178,14 @@ TEST(Simulate, TruthAndGraphShareNodesAndEdges) {
       EXPECT_EQ(s.graph.edges()[e].information, s.truth.edges()[e].information);
     }
     // The first pose is the world frame in both.
-    EXPECT_EQ(s.graph.nodes()[0].value, NodeValue(Eigen::Vector3d::Zero()));
-    EXPECT_EQ(s.truth.nodes()[0].value, NodeValue(Eigen::Vector3d::Zero()));
+    EXPECT_EQ(s.graph.nodes()[0].value, s.truth.nodes()[0].value);
+    if (w == World::kSphere) {
+      Eigen::Matrix<double, 7, 1> identity;
+      identity << 0, 0, 0, 0, 0, 0, 1;
+      EXPECT_LT((s.truth.nodes()[0].value - identity).norm(), 1e-12);
+    } else {
+      EXPECT_EQ(s.truth.nodes()[0].value, NodeValue(Eigen::Vector3d::Zero()));
+    }
   }
 }
 
@@ -194,7 +202,7 @@ TEST(Simulate, TruthHasZeroChi2) {
 TEST(Simulate, Chi2AtTheTruthMatchesItsDegreesOfFreedom) {
   // With Ω = C(v)⁻¹ and the noise drawn from C(v), chi² of the noisy graph at the true
   // values is chi-square with m = Σ error sizes: mean m, standard deviation √(2m).
-  for (const World w : {World::kManhattan, World::kLandmarks}) {
+  for (const World w : {World::kManhattan, World::kLandmarks, World::kSphere}) {
     for (const std::uint64_t seed : {1u, 2u, 3u}) {
       SCOPED_TRACE(std::string(to_string(w)) + " seed " + std::to_string(seed));
       SimulationOptions o = default_options(w);
@@ -268,7 +276,7 @@ TEST(Simulate, CreatorsHaveZeroErrorAtTheInitialValues) {
 }
 
 TEST(Simulate, ArrivalOrderIsFileOrderWithOneRoot) {
-  for (const World w : {World::kRectangle, World::kManhattan, World::kLandmarks}) {
+  for (const World w : {World::kRectangle, World::kManhattan, World::kLandmarks, World::kSphere}) {
     SCOPED_TRACE(to_string(w));
     const Simulation s = simulate(small(w));
     const Arrival a = s.graph.arrival();
@@ -415,6 +423,63 @@ TEST(Simulate, LandmarkObservationsLieWithinSensorRange) {
   EXPECT_GT(points, 10u);
   EXPECT_GT(observations, points);  // landmarks are seen again: constraints exist
   EXPECT_EQ(s.graph.num_nodes(), static_cast<std::size_t>(o.poses) + points);
+}
+
+TEST(Simulate, SphereIsASpiralOfLapsLinkedOneLapDown) {
+  SimulationOptions o = default_options(World::kSphere);
+  o.poses = 900;  // 30 laps of 30
+  const Simulation s = simulate(o);
+  ASSERT_EQ(s.graph.num_nodes(), 900u);
+  ASSERT_EQ(s.graph.num_edges(), 899u + 870u);
+  // The true positions lie on one sphere of radius 30/(2π): the centre is where the
+  // first pose's x axis points back from (its x axis is the radius).
+  const double radius = 30.0 / (2.0 * kPi);
+  const Eigen::Vector3d centre(-radius, 0.0, 0.0);
+  for (const Node& n : s.truth.nodes()) {
+    ASSERT_EQ(n.kind, NodeKind::kPose3);
+    EXPECT_NEAR((n.value.head<3>() - centre).norm(), radius, 1e-9);
+    EXPECT_NEAR(n.value.tail<4>().norm(), 1.0, 1e-12);
+  }
+  for (std::size_t e = 0; e < s.truth.num_edges(); ++e) {
+    const Edge& edge = s.truth.edges()[e];
+    ASSERT_EQ(edge.kind, EdgeKind::kRelativePose3);
+    const NodeId gap = edge.nodes[1] - edge.nodes[0];
+    EXPECT_TRUE(gap == 1 || gap == 30) << "edge " << e;
+    // The measured translation is as long as the true positions are apart; at most about a
+    // metre (the equatorial step), shorter towards the poles.
+    const Eigen::Vector3d d =
+        s.truth.node(edge.nodes[1]).value.head<3>() - s.truth.node(edge.nodes[0]).value.head<3>();
+    EXPECT_NEAR(edge.z.head<3>().norm(), d.norm(), 1e-12);
+    EXPECT_LT(d.norm(), 1.1);
+  }
+  // Information: σ_xy⁻² for the translation, 4σ_θ⁻² for the quaternion vector.
+  const Information& omega = s.graph.edges()[0].information;
+  EXPECT_DOUBLE_EQ(omega(0, 0), 1.0 / (o.sigma_xy * o.sigma_xy));
+  EXPECT_DOUBLE_EQ(omega(5, 5), 4.0 / (o.sigma_theta * o.sigma_theta));
+  EXPECT_EQ(omega(0, 5), 0.0);
+}
+
+TEST(Simulate, SphereErrorsAtTheTruthHaveTheStatedCovariance) {
+  SimulationOptions o = default_options(World::kSphere);
+  o.poses = 10000;
+  o.sigma_xy = 0.03;
+  o.sigma_theta = 0.05;
+  const Simulation s = simulate(o);
+  const Estimate truth = s.truth.values();
+  Eigen::Matrix<double, 6, 6> scatter = Eigen::Matrix<double, 6, 6>::Zero();
+  for (std::size_t e = 0; e < s.graph.num_edges(); ++e) {
+    const Eigen::Matrix<double, 6, 1> r = edge_error(s.graph, truth, e);
+    scatter += r * r.transpose();
+  }
+  const double n = static_cast<double>(s.graph.num_edges());
+  Eigen::Matrix<double, 6, 1> sigma;
+  sigma << Eigen::Vector3d::Constant(o.sigma_xy), Eigen::Vector3d::Constant(o.sigma_theta / 2);
+  for (int a = 0; a < 6; ++a) {
+    EXPECT_NEAR(scatter(a, a) / n / (sigma(a) * sigma(a)), 1.0, 5.0 * std::sqrt(2.0 / n));
+    for (int b = a + 1; b < 6; ++b) {
+      EXPECT_NEAR(scatter(a, b) / n / (sigma(a) * sigma(b)), 0.0, 5.0 / std::sqrt(n));
+    }
+  }
 }
 
 TEST(Simulate, RejectsOptionsOutOfRange) {
