@@ -108,6 +108,8 @@ namespace g = smap::geometry;
 using g::Point2d;
 using g::Pose2d;
 
+double square(double v) { return v * v; }
+
 NodeValue value_of(const Pose2d& x) { return NodeValue(x); }
 NodeValue value_of(const g::Pose3d& x) { return NodeValue(g::to_vector(x)); }
 g::Pose3d pose3_of(const NodeValue& v) { return g::from_vector(g::Vec7<double>(v)); }
@@ -177,8 +179,8 @@ class Builder {
     g::Pose3d z = g::compose(h, w);
     z.q.normalize();
     Information omega = Eigen::Matrix<double, 6, 6>::Zero();
-    omega.diagonal() << Eigen::Vector3d::Constant(1.0 / (sxy * sxy)),
-        Eigen::Vector3d::Constant(1.0 / (sv * sv));
+    omega.diagonal() << Eigen::Vector3d::Constant(square(1.0 / sxy)),
+        Eigen::Vector3d::Constant(square(1.0 / sv));
     add_edge(EdgeKind::kRelativePose3, {i, j}, Measurement(g::to_vector(z)),
              Measurement(g::to_vector(h)), omega);
     return z;
@@ -196,8 +198,9 @@ class Builder {
     const double sth = options_.sigma_theta;
     const Pose2d w(sxy * noise_.normal(), sxy * noise_.normal(), sth * noise_.normal());
     const Pose2d z = g::compose(h, w);
+    // (1/σ)² rather than 1/σ²: exact for the round σ of the defaults (0.1 → 100).
     Information omega = Eigen::Matrix3d::Zero();
-    omega.diagonal() << 1.0 / (sxy * sxy), 1.0 / (sxy * sxy), 1.0 / (sth * sth);
+    omega.diagonal() << square(1.0 / sxy), square(1.0 / sxy), square(1.0 / sth);
     add_edge(EdgeKind::kRelativePose2, {i, j}, Measurement(z), Measurement(h), omega);
     return z;
   }
@@ -208,7 +211,7 @@ class Builder {
     const Point2d h = g::transform_to(true_pose(i), true_point(l));
     const double s = options_.sigma_obs;
     const Point2d z = h + Point2d(s * noise_.normal(), s * noise_.normal());
-    const Information omega = Eigen::Matrix2d::Identity() / (s * s);
+    const Information omega = Eigen::Matrix2d::Identity() * square(1.0 / s);
     add_edge(EdgeKind::kPosePoint2, {i, l}, Measurement(z), Measurement(h), omega);
     return z;
   }
@@ -217,9 +220,9 @@ class Builder {
   void add_rectangle(NodeId i, NodeId j, NodeId k, NodeId l, double sigma) {
     const Measurement zero = Eigen::Vector3d::Zero();
     const bool exact = sigma == 0.0;
-    const Information omega = exact
-                                  ? Eigen::Matrix3d::Identity()
-                                  : Eigen::Matrix3d(Eigen::Matrix3d::Identity() / (sigma * sigma));
+    const Information omega =
+        exact ? Eigen::Matrix3d::Identity()
+              : Eigen::Matrix3d(Eigen::Matrix3d::Identity() * square(1.0 / sigma));
     for (Graph* graph : {&sim_.graph, &sim_.truth}) {
       Edge e;
       e.kind = EdgeKind::kShape;

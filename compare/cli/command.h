@@ -16,5 +16,7 @@ inline constexpr int kExitFailure = 1;   ///< the computation failed (e.g. did n
 inline constexpr int kExitBadInput = 2;  ///< bad input file or arguments
 
 void register_info(CLI::App& app, Action& action);
+void register_simulate(CLI::App& app, Action& action);
+void register_paper_claims(CLI::App& app, Action& action);
 
 }  // namespace smap::cli

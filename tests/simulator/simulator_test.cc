@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "datasets/graph.h"
+#include "datasets/io.h"
 #include "datasets/objective.h"
 #include "geometry/errors2.h"
 #include "geometry/point2.h"
@@ -128,6 +129,23 @@ TEST(Simulate, SameSeedGivesIdenticalGraphs) {
     const Simulation b = simulate(small(w, 11));
     EXPECT_TRUE(identical(a.graph, b.graph));
     EXPECT_TRUE(identical(a.truth, b.truth));
+  }
+}
+
+TEST(Simulate, SameSeedGivesTheSameFileText) {
+  // The rectangle world is left out: g2o has no tag for its shape constraint.
+  for (const World w : {World::kPaper, World::kManhattan, World::kLandmarks, World::kSphere}) {
+    SCOPED_TRACE(to_string(w));
+    const Simulation a = simulate(small(w, 21));
+    const Simulation b = simulate(small(w, 21));
+    const Simulation c = simulate(small(w, 22));
+    const std::string text = format_graph(a.graph);
+    EXPECT_EQ(text, format_graph(b.graph));
+    EXPECT_EQ(format_graph(a.truth), format_graph(b.truth));
+    EXPECT_NE(text, format_graph(c.graph));
+    // The file holds the graph exactly: read back, it is the same graph.
+    EXPECT_TRUE(identical(parse_graph(text, "simulated.g2o", {}), a.graph));
+    EXPECT_TRUE(identical(parse_graph(format_graph(a.truth), "truth.g2o", {}), a.truth));
   }
 }
 
