@@ -312,7 +312,10 @@ void validate(const SimulationOptions& o) {
 // carry no information. Node ids: 0 the robot at the world origin, 1 object #1, 2 the
 // robot after its move, 3 object #2. Edges in the paper's order: sense #1 from pose 0
 // (Case I-a, as pose 0 is the world frame), the move 0 → 2 (odometry), sense #2 from
-// pose 2 (Case I-b), sense #1 again from pose 2 (the constraint, Case II).
+// pose 2 (Case I-b), sense #1 again from pose 2 (the constraint, Case II). Graph::arrival()
+// makes an edge available with the last of its nodes, so it schedules the fourth edge
+// (both of its nodes exist after the move) before the third; the file keeps the paper's
+// order.
 void paper_world(Builder& b) {
   const NodeId robot0 = b.add_pose(Pose2d(0.0, 0.0, 0.0));
   const NodeId object1 = b.add_observed_point(robot0, Point2d(1.5, 1.0));
