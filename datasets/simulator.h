@@ -44,9 +44,9 @@ class RandomStream {
 std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t stream);
 
 /// The simulated worlds.
-///   kPaper      the four steps of the paper's example (§2.3, §5): robot at the world
-///               origin (pose 0) senses object #1, moves (odometry to pose 1), senses
-///               object #2, senses object #1 again (the loop constraint, Case II).
+///   kPaper      the four steps of the paper's example (§2.3, §5): the robot at the world
+///               origin senses object #1, moves (odometry), senses object #2, senses
+///               object #1 again (the loop constraint, Case II).
 ///   kRectangle  four point landmarks, the corners of a rectangle, sensed from two robot
 ///               poses, then the rectangle shape constraint of §5 / Fig. 6.
 ///   kManhattan  a pose graph on a Manhattan grid with loop closures (M3500-like).
@@ -103,10 +103,11 @@ struct SimulationOptions {
   double step_length = 1.0;
   double turn_sigma = 0.2;
 
-  /// kSphere: ⌈√poses⌉ poses per lap on a sphere of radius (poses per lap)/(2π) metres
-  /// (unit steps at the equator); pose k sits at azimuth 2π k/(per lap) and elevation
-  /// rising from −90° to +90° over all poses, its x axis along the radius. Edges: k−1 → k
-  /// (odometry) and k − (per lap) → k (the loop closure one lap down).
+  // kSphere has no options of its own: ⌈√poses⌉ poses per lap on a sphere of radius
+  // (poses per lap)/(2π) metres (unit steps at the equator); pose k at azimuth
+  // 2π k/(per lap) and elevation rising from −90° to +90° over all poses, its x axis along
+  // the radius, all relative to the first pose (the world frame). Edges: k−1 → k
+  // (odometry) and k − (per lap) → k (the loop closure one lap down).
 
   /// kRectangle: 0 for the paper's exact rectangle (C(v) = 0, Edge::exact, Ω = I unused),
   /// else a loose rectangle with C(v) = σ² I.
@@ -117,13 +118,15 @@ struct SimulationOptions {
 /// (the paper and rectangle worlds use larger noise so that their ellipses show).
 SimulationOptions default_options(World world);
 
-/// A simulated dataset. `graph`: the noisy measurements; node values by dead reckoning
-/// (poses: pose 0 at its true value, the world frame, then the measured odometry composed) and from
-/// the first observation (points: transform_from(pose estimate, z)). `truth`: the same nodes (ids,
-/// order) at their true values and the same edges (order, information) with noise-free measurements
-/// z = h(truth), so chi²(truth) = 0 up to round-off. Nodes and edges are in arrival order: node ids
-/// 0, 1, … in creation order, and each node's creating edge (odometry, first observation) before
-/// any other edge that uses it.
+/// A simulated dataset.
+/// `graph`: the noisy measurements, with node values by dead reckoning (pose 0 at its
+/// true value, the world frame, then the measured odometry composed) and, for points,
+/// from their first observation (transform_from(pose estimate, z)).
+/// `truth`: the same nodes (ids, order) at their true values and the same edges (order,
+/// information) with noise-free measurements z = h(truth), so chi²(truth) = 0 up to
+/// round-off.
+/// Nodes and edges are in arrival order: node ids 0, 1, … in creation order, and each
+/// node's creating edge (odometry, first observation) before any other edge using it.
 struct Simulation {
   Graph graph;
   Graph truth;
