@@ -3,7 +3,7 @@
 add_library(smap_compare_study STATIC ${CMAKE_CURRENT_LIST_DIR}/propagation_study.cc)
 add_library(smap::compare_study ALIAS smap_compare_study)
 target_include_directories(smap_compare_study PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(smap_compare_study PUBLIC smap::datasets PRIVATE Ceres::ceres
+target_link_libraries(smap_compare_study PUBLIC smap::datasets PRIVATE smap::geometry_autodiff
                       $<BUILD_INTERFACE:smap_warnings>)
 
 # Its `smap paper-claims` subcommand and `smap simulate` join the smap executable.

@@ -2,4 +2,4 @@
 # (compare/propagation_study.h), which draws its samples from the simulator's streams.
 smap_add_test_suite(smap_simulator_tests
   SOURCES simulator_test.cc propagation_study_test.cc
-  LIBS smap::datasets smap::compare_study Ceres::ceres)
+  LIBS smap::datasets smap::compare_study smap::geometry_autodiff)
