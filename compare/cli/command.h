@@ -16,6 +16,9 @@ inline constexpr int kExitFailure = 1;   ///< the computation failed (e.g. did n
 inline constexpr int kExitBadInput = 2;  ///< bad input file or arguments
 
 void register_info(CLI::App& app, Action& action);
+void register_solve(CLI::App& app, Action& action);
+void register_compare(CLI::App& app, Action& action);
+void register_montecarlo(CLI::App& app, Action& action);
 void register_simulate(CLI::App& app, Action& action);
 void register_paper_claims(CLI::App& app, Action& action);
 

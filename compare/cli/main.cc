@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "smap 0.1.0");
   smap::cli::Action action;
   smap::cli::register_info(app, action);
+  smap::cli::register_solve(app, action);
+  smap::cli::register_compare(app, action);
+  smap::cli::register_montecarlo(app, action);
   smap::cli::register_simulate(app, action);
   smap::cli::register_paper_claims(app, action);
   try {

@@ -8,19 +8,7 @@ add_executable(smap_write_sample_report write_sample_report.cc)
 target_link_libraries(smap_write_sample_report PRIVATE smap::compare smap_warnings)
 add_dependencies(smap_compare_tests smap_write_sample_report)
 
-# The plots need matplotlib and numpy: take the first python3 that has both (the one on
-# PATH, then Debian's), else PATH's python3 and let the test skip with a message.
-if(NOT SMAP_PLOT_PYTHON)
-  find_program(SMAP_PYTHON3_ON_PATH python3)
-  foreach(py ${SMAP_PYTHON3_ON_PATH} /usr/bin/python3)
-    execute_process(COMMAND ${py} -c "import matplotlib, numpy" RESULT_VARIABLE rc
-                    OUTPUT_QUIET ERROR_QUIET)
-    if(rc EQUAL 0)
-      set(SMAP_PLOT_PYTHON ${py} CACHE FILEPATH "python3 with matplotlib for the report plots")
-      break()
-    endif()
-  endforeach()
-endif()
+# SMAP_PLOT_PYTHON: the python3 with matplotlib that compare/CMakeLists.txt found.
 if(SMAP_PLOT_PYTHON)
   set(plot_python ${SMAP_PLOT_PYTHON})
 else()

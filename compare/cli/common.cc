@@ -1,0 +1,134 @@
+#include "compare/cli/common.h"
+
+#include <cmath>
+#include <iostream>
+#include <stdexcept>
+
+namespace smap::cli {
+
+void GraphInput::add_to(CLI::App& app) {
+  app.add_option("--format", format, "Input format: auto, g2o, toro or isam")
+      ->capture_default_str();
+  app.add_flag("--skip-unknown-tags", skip_unknown_tags,
+               "Count and skip lines with unknown tags instead of failing");
+  app.add_flag("--repair-information", repair_information,
+               "Replace non-positive-definite information matrices by their block diagonal "
+               "(and say how many)");
+}
+
+datasets::Graph GraphInput::read(const std::string& path, datasets::ReadReport* report) const {
+  datasets::ReadOptions options;
+  options.format = datasets::parse_format(format);
+  options.skip_unknown_tags = skip_unknown_tags;
+  options.repair_information = repair_information;
+  datasets::ReadReport local;
+  datasets::ReadReport& r = report != nullptr ? *report : local;
+  datasets::Graph graph = datasets::read_graph(path, options, &r);
+  if (r.repaired_information > 0) {
+    std::cerr << "smap: " << path << ": repaired " << r.repaired_information
+              << " non-positive-definite information matrices (block diagonal kept)\n";
+  }
+  std::size_t skipped = 0;
+  for (const auto& [tag, count] : r.skipped_tags) skipped += count;
+  if (skipped > 0) std::cerr << "smap: " << path << ": skipped " << skipped << " lines\n";
+  return graph;
+}
+
+void SolverFlags::add_to(CLI::App& app) {
+  app.add_option("--mode", mode,
+                 "Filter mode: full (keep every pose: delayed-state pose SLAM) or slam (keep "
+                 "the current pose and the landmarks: EKF-SLAM)")
+      ->capture_default_str();
+  app.add_option("--gate", gate_probability,
+                 "Filter: reject Case II updates whose NIS exceeds the chi-square quantile "
+                 "at this probability (0 = no gate)")
+      ->capture_default_str();
+  app.add_flag("--joseph", joseph, "Filter: Joseph-form covariance update");
+  app.add_option("--iekf-iterations", iekf_max_iterations, "IEKF: iteration cap")
+      ->capture_default_str();
+  app.add_option("--init", init,
+                 "Batch start: file, odometry, rotation-first (2-D) or ekf (the filter's "
+                 "estimate)")
+      ->capture_default_str();
+  app.add_option("--max-iterations", max_iterations, "Batch: iteration cap (reported if hit)")
+      ->capture_default_str();
+  app.add_flag("--autodiff", autodiff, "Batch: autodiff cost functions instead of analytic");
+  app.add_option("--robust", robust, "Batch: robust loss on every edge: none, huber or cauchy")
+      ->capture_default_str();
+  app.add_option("--robust-scale", robust_scale, "Batch: robust loss scale (whitened units)")
+      ->capture_default_str();
+  app.add_option("--memory-limit-gb", memory_limit_gb,
+                 "Filter: refuse a covariance larger than this (0 = available memory)")
+      ->capture_default_str();
+  app.add_flag("-q,--quiet", quiet, "No progress lines on stderr");
+}
+
+compare::RunOptions SolverFlags::run_options() const {
+  compare::RunOptions o;
+  if (mode == "full") {
+    o.filter.mode = stochastic_map::Mode::kFull;
+  } else if (mode == "slam") {
+    o.filter.mode = stochastic_map::Mode::kSlam;
+  } else {
+    throw std::invalid_argument("--mode must be full or slam, not '" + mode + "'");
+  }
+  if (!(gate_probability >= 0.0 && gate_probability < 1.0)) {
+    throw std::invalid_argument("--gate must be a probability in [0, 1)");
+  }
+  o.filter.gate_probability = gate_probability;
+  o.filter.joseph = joseph;
+  if (iekf_max_iterations < 1) throw std::invalid_argument("--iekf-iterations must be >= 1");
+  o.filter.iekf_max_iterations = iekf_max_iterations;
+  if (!(memory_limit_gb >= 0.0) || !std::isfinite(memory_limit_gb)) {
+    throw std::invalid_argument("--memory-limit-gb must be >= 0");
+  }
+  o.filter.memory_limit_bytes = static_cast<std::size_t>(memory_limit_gb * 1e9);
+
+  if (init == "file") {
+    o.batch.initial_guess = batch_ls::InitialGuess::kFile;
+  } else if (init == "odometry") {
+    o.batch.initial_guess = batch_ls::InitialGuess::kOdometry;
+  } else if (init == "rotation-first") {
+    o.batch.initial_guess = batch_ls::InitialGuess::kRotationFirst;
+  } else if (init == "ekf") {
+    o.batch.initial_guess = batch_ls::InitialGuess::kGiven;  // filled by the caller
+  } else {
+    throw std::invalid_argument("--init must be file, odometry, rotation-first or ekf");
+  }
+  if (max_iterations < 1) throw std::invalid_argument("--max-iterations must be >= 1");
+  o.batch.max_iterations = max_iterations;
+  o.batch.problem.cost.family =
+      autodiff ? batch_ls::CostFamily::kAutodiff : batch_ls::CostFamily::kAnalytic;
+  batch_ls::RobustLoss loss;
+  loss.scale = robust_scale;
+  if (robust == "huber") {
+    loss.kind = batch_ls::LossKind::kHuber;
+  } else if (robust == "cauchy") {
+    loss.kind = batch_ls::LossKind::kCauchy;
+  } else if (robust != "none") {
+    throw std::invalid_argument("--robust must be none, huber or cauchy");
+  }
+  if (loss.kind != batch_ls::LossKind::kNone) {
+    if (!(robust_scale > 0.0)) throw std::invalid_argument("--robust-scale must be > 0");
+    for (const datasets::EdgeKind k :
+         {datasets::EdgeKind::kRelativePose2, datasets::EdgeKind::kPosePoint2,
+          datasets::EdgeKind::kRelativePose3, datasets::EdgeKind::kPosePoint3}) {
+      o.batch.problem.robust_loss[k] = loss;
+    }
+  }
+  return o;
+}
+
+void ProgressPrinter::operator()(const std::string& line) {
+  if (quiet_) return;
+  const Clock::time_point now = Clock::now();
+  if (now - start_ < std::chrono::seconds(1) || now - last_ < std::chrono::seconds(1)) return;
+  last_ = now;
+  std::cerr << "smap: " << line << '\n';
+}
+
+std::function<void(const std::string&)> ProgressPrinter::callback() {
+  return [this](const std::string& line) { (*this)(line); };
+}
+
+}  // namespace smap::cli

@@ -1,0 +1,60 @@
+// What several `smap` subcommands share: reading the graph with the same options, the
+// solver options on the command line, and progress lines on stderr.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <string>
+
+#include "compare/runner.h"
+#include "datasets/graph.h"
+#include "datasets/io.h"
+
+namespace smap::cli {
+
+/// --format, --skip-unknown-tags, --repair-information.
+struct GraphInput {
+  std::string format = "auto";
+  bool skip_unknown_tags = false;
+  bool repair_information = false;
+
+  void add_to(CLI::App& app);
+  datasets::Graph read(const std::string& path, datasets::ReadReport* report = nullptr) const;
+};
+
+/// The solver options every solving subcommand takes (--mode, --gate, --joseph,
+/// --iekf-iterations, --init, --max-iterations, --autodiff, --robust, --memory-limit-gb).
+struct SolverFlags {
+  std::string mode = "full";
+  double gate_probability = 0.0;
+  bool joseph = false;
+  int iekf_max_iterations = 10;
+  std::string init = "file";
+  int max_iterations = 200;
+  bool autodiff = false;
+  std::string robust = "none";
+  double robust_scale = 1.0;
+  double memory_limit_gb = 0.0;
+  bool quiet = false;
+
+  void add_to(CLI::App& app);
+  /// Options for compare::run_solver; throws std::invalid_argument on a bad value.
+  compare::RunOptions run_options() const;
+};
+
+/// Prints progress lines on stderr for runs longer than a second, at most one a second.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : quiet_(quiet) {}
+  void operator()(const std::string& line);
+  /// A callable that forwards to this printer (which must outlive it).
+  std::function<void(const std::string&)> callback();
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool quiet_;
+  Clock::time_point start_ = Clock::now();
+  Clock::time_point last_ = start_;
+};
+
+}  // namespace smap::cli

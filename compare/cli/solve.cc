@@ -1,0 +1,127 @@
+// `smap solve GRAPH --solver ekf|iekf|fej|batch`: one solver on one graph, a summary on
+// stdout, the estimate as g2o (-o) and the trajectory in TUM format (--tum).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "batch_ls/tum.h"
+#include "compare/cli/command.h"
+#include "compare/cli/common.h"
+#include "compare/runner.h"
+#include "datasets/io.h"
+#include "datasets/objective.h"
+
+namespace smap::cli {
+
+namespace {
+
+struct SolveOptions {
+  std::string path;
+  std::string solver = "ekf";
+  std::string output;
+  std::string tum;
+  GraphInput input;
+  SolverFlags flags;
+};
+
+/// The graph restricted to the nodes a run kept (the EKF-SLAM map), at its estimate:
+/// same ids, and every edge whose nodes are all kept.
+datasets::Graph kept_graph(const datasets::Graph& graph, const compare::SolverRun& run) {
+  datasets::Graph out(graph.source());
+  out.reserve(graph.num_nodes(), graph.num_edges());
+  for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+    if (!run.keeps(i)) continue;
+    datasets::Node node = graph.nodes()[i];
+    node.value = run.estimate[i];
+    out.add_node(std::move(node));
+  }
+  for (const datasets::Edge& e : graph.edges()) {
+    bool all = true;
+    for (const datasets::NodeId id : e.nodes) all = all && out.has_node(id);
+    if (all) out.add_edge(e);
+  }
+  return out;
+}
+
+int run_solve(const SolveOptions& o) {
+  const compare::SolverName solver = compare::parse_solver(o.solver);
+  compare::RunOptions options = o.flags.run_options();
+  ProgressPrinter printer(o.flags.quiet);
+  options.progress = printer.callback();
+  options.covariances = false;  // `solve` reports estimates; `compare` asks for marginals
+  const datasets::Graph graph = o.input.read(o.path);
+
+  if (solver == compare::SolverName::kBatch && o.flags.init == "ekf") {
+    const compare::SolverRun ekf = compare::run_solver(graph, compare::SolverName::kEkf, options);
+    options.batch.initial_estimate = ekf.estimate;
+    std::cout << "start       ekf estimate (" << ekf.wall_time_s << " s)\n";
+  }
+  compare::RunExtras extras;
+  const compare::SolverRun run = compare::run_solver(graph, solver, options, &extras);
+
+  std::printf("graph       %s (%zu nodes, %zu edges)\n", o.path.c_str(), graph.num_nodes(),
+              graph.num_edges());
+  std::printf("solver      %s\n", run.name.c_str());
+  if (solver == compare::SolverName::kBatch) {
+    const batch_ls::BatchResult& b = extras.batch;
+    std::printf("start       %s\n", batch_ls::to_string(options.batch.initial_guess));
+    std::printf("chi2        %.10g -> %.10g\n", b.initial_chi2, b.final_chi2);
+    std::printf("iterations  %d (%d successful)\n", b.iterations, b.successful_iterations);
+    std::printf("converged   %s (%s: %s)\n", b.converged ? "yes" : "NO", b.termination.c_str(),
+                b.message.c_str());
+    std::printf("gradient    %.3g (max norm)\n", b.gradient_max_norm);
+    std::printf("time        %.3f s (residuals + Jacobians %.3f s, linear solver %.3f s)\n",
+                b.seconds, b.residual_jacobian_seconds, b.linear_solver_seconds);
+  } else {
+    const stochastic_map::DriverResult& f = extras.filter;
+    // Nodes the filter no longer holds (EKF-SLAM's past poses) keep the estimate they had
+    // when the robot left them, so the shared objective scores the filtered trajectory.
+    const datasets::ObjectiveSummary s = datasets::evaluate_objective(graph, run.estimate);
+    std::printf("mode        %s\n", stochastic_map::to_string(options.filter.mode));
+    std::printf("chi2        %.10g -> %.10g\n", datasets::chi2(graph), s.chi2);
+    std::printf("updates     %zu accepted, %zu rejected by the gate, %zu skipped\n", f.accepted,
+                f.rejected, f.skipped);
+    std::printf("state       %zu (covariance %.1f MB)\n", f.state_size,
+                static_cast<double>(f.covariance_bytes) / 1e6);
+    std::printf("time        %.3f s\n", f.seconds);
+  }
+  std::printf("peak memory %.1f MB\n", static_cast<double>(run.peak_rss_bytes) / 1e6);
+
+  if (!o.output.empty()) {
+    datasets::write_graph(kept_graph(graph, run), o.output, datasets::Format::kG2o);
+    std::printf("wrote       %s\n", o.output.c_str());
+  }
+  if (!o.tum.empty()) {
+    batch_ls::write_tum(o.tum, graph, run.estimate);
+    std::printf("wrote       %s\n", o.tum.c_str());
+  }
+  if (solver == compare::SolverName::kBatch && !extras.batch.converged) {
+    std::cerr << "smap: the batch solve stopped without convergence (" << extras.batch.termination
+              << "): raise --max-iterations or try --init rotation-first\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_solve(CLI::App& app, Action& action) {
+  auto options = std::make_shared<SolveOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "solve",
+      "Run one solver on a graph: the stochastic map (ekf, iekf, fej) or the batch "
+      "optimum (batch)");
+  cmd->add_option("GRAPH", options->path, "Graph file (g2o, TORO .graph, iSAM .isam.txt)")
+      ->required();
+  cmd->add_option("--solver", options->solver, "ekf, iekf, fej or batch")->capture_default_str();
+  cmd->add_option("-o,--output", options->output,
+                  "Write the final estimate of every kept node (same ids, same edges) as g2o");
+  cmd->add_option("--tum", options->tum,
+                  "Write the pose trajectory in TUM format (timestamp tx ty tz qx qy qz qw)");
+  options->input.add_to(*cmd);
+  options->flags.add_to(*cmd);
+  cmd->callback([options, &action] { action = [options] { return run_solve(*options); }; });
+}
+
+}  // namespace smap::cli

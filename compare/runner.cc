@@ -1,0 +1,176 @@
+#include "compare/runner.h"
+
+#include <chrono>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "compare/resources.h"
+
+namespace smap::compare {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+stochastic_map::Solver filter_solver(SolverName solver) {
+  switch (solver) {
+    case SolverName::kEkf:
+      return stochastic_map::Solver::kEkf;
+    case SolverName::kIekf:
+      return stochastic_map::Solver::kIekf;
+    case SolverName::kFej:
+      return stochastic_map::Solver::kFej;
+    case SolverName::kBatch:
+      break;
+  }
+  throw std::invalid_argument("not a filter: batch");
+}
+
+void fill_filter(const datasets::Graph& graph, stochastic_map::DriverResult& result,
+                 const RunOptions& options, SolverRun& run) {
+  run.estimate = result.estimate;
+  run.kept = result.kept;
+  if (options.covariances) {
+    run.covariances.assign(graph.num_nodes(), Covariance());
+    for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+      if (result.kept[i]) run.covariances[i] = result.marginal_covariance(i);
+    }
+  }
+  run.details["mode"] = stochastic_map::to_string(options.filter.mode);
+  run.details["accepted"] = result.accepted;
+  run.details["rejected"] = result.rejected;
+  run.details["skipped"] = result.skipped;
+  run.details["roots"] = result.roots;
+  run.details["state_size"] = result.state_size;
+  run.details["covariance_bytes"] = result.covariance_bytes;
+  run.steps.reserve(result.steps.size());
+  std::size_t step = 0;
+  for (const stochastic_map::StepRecord& s : result.steps) {
+    StepRecord r;
+    r.step = step++;
+    r.time_s = s.seconds;
+    r.state_size = s.state_size;
+    r.accepted = s.accepted;
+    if (s.kind == stochastic_map::StepKind::kUpdate) {
+      r.nis = s.nis;
+      r.nis_dof = s.rows;
+    }
+    run.steps.push_back(r);
+  }
+}
+
+void fill_batch(const datasets::Graph& graph, const batch_ls::BatchResult& result,
+                const RunOptions& options, SolverRun& run, double* covariance_seconds) {
+  run.estimate = result.estimate;
+  run.details["initial_guess"] = batch_ls::to_string(options.batch.initial_guess);
+  run.details["initial_chi2"] = result.initial_chi2;
+  run.details["iterations"] = result.iterations;
+  run.details["converged"] = result.converged;
+  run.details["termination"] = result.termination;
+  run.details["message"] = result.message;
+  run.details["gradient_max_norm"] = result.gradient_max_norm;
+  run.details["solve_s"] = result.seconds;
+  run.details["residual_jacobian_s"] = result.residual_jacobian_seconds;
+  run.details["linear_solver_s"] = result.linear_solver_seconds;
+  if (!options.covariances) return;
+  const batch_ls::MarginalCovariances marginals =
+      batch_ls::marginal_covariances(graph, result.estimate, options.batch);
+  run.covariances.assign(graph.num_nodes(), Covariance());
+  for (std::size_t k = 0; k < marginals.nodes.size(); ++k) {
+    run.covariances[graph.index_of(marginals.nodes[k])] = marginals.blocks[k];
+  }
+  run.details["covariance_method"] = marginals.method;
+  run.details["covariance_s"] = marginals.seconds;
+  *covariance_seconds = marginals.seconds;
+}
+
+}  // namespace
+
+const char* to_string(SolverName solver) {
+  switch (solver) {
+    case SolverName::kEkf:
+      return "ekf";
+    case SolverName::kIekf:
+      return "iekf";
+    case SolverName::kFej:
+      return "fej";
+    case SolverName::kBatch:
+      return "batch";
+  }
+  return "?";
+}
+
+SolverName parse_solver(const std::string& name) {
+  for (const SolverName s :
+       {SolverName::kEkf, SolverName::kIekf, SolverName::kFej, SolverName::kBatch}) {
+    if (name == to_string(s)) return s;
+  }
+  throw std::invalid_argument("unknown solver '" + name + "' (ekf, iekf, fej or batch)");
+}
+
+std::vector<SolverName> parse_solver_list(const std::string& list) {
+  std::vector<SolverName> solvers;
+  std::stringstream in(list);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    const SolverName s = parse_solver(name);
+    for (const SolverName t : solvers) {
+      if (t == s) throw std::invalid_argument("solver '" + name + "' listed twice");
+    }
+    solvers.push_back(s);
+  }
+  if (solvers.empty()) throw std::invalid_argument("no solver given");
+  return solvers;
+}
+
+SolverRun run_solver(const datasets::Graph& graph, SolverName solver, const RunOptions& options,
+                     RunExtras* extras) {
+  RunExtras local;
+  RunExtras& out = extras != nullptr ? *extras : local;
+  SolverRun run;
+  run.name = to_string(solver);
+  reset_peak_rss();
+  const double cpu0 = process_cpu_seconds();
+  const Clock::time_point start = Clock::now();
+  if (solver == SolverName::kBatch) {
+    batch_ls::BatchOptions batch = options.batch;
+    if (options.progress) {
+      const auto print = options.progress;
+      batch.progress = [print](const batch_ls::IterationRecord& r) {
+        std::ostringstream line;
+        line << "batch: iteration " << r.iteration << ", chi2 " << r.chi2 << ", "
+             << r.cumulative_seconds << " s";
+        print(line.str());
+      };
+    }
+    out.batch = batch_ls::solve(graph, batch);
+    fill_batch(graph, out.batch, options, run, &out.covariance_seconds);
+  } else {
+    stochastic_map::DriverOptions filter = options.filter;
+    filter.solver = filter_solver(solver);
+    if (options.progress) {
+      const auto print = options.progress;
+      const std::string name = run.name;
+      filter.progress = [print, name](const stochastic_map::Progress& p) {
+        std::ostringstream line;
+        line << name << ": " << p.steps_done << "/" << p.steps_total << " steps, state "
+             << p.state_size << ", " << p.accepted << " accepted, " << p.rejected << " rejected, "
+             << p.seconds << " s";
+        print(line.str());
+      };
+    }
+    out.filter = stochastic_map::run_filter(graph, filter);
+    fill_filter(graph, out.filter, options, run);
+  }
+  run.wall_time_s = seconds_since(start);
+  run.cpu_time_s = process_cpu_seconds() - cpu0;
+  run.peak_rss_bytes = peak_rss_bytes();
+  return run;
+}
+
+}  // namespace smap::compare
