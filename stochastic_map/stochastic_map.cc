@@ -4,8 +4,13 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include "geometry/point2.h"
 #include "geometry/pose2.h"
@@ -59,6 +64,92 @@ Value plus_value(EntryKind kind, const Value& x, const double* delta) {
 
 Matrix symmetrized(const Matrix& M) { return 0.5 * (M + M.transpose()); }
 
+// Asks for transparent huge pages on a large covariance buffer: moves and Case I-b read
+// one row of C, i.e. a few numbers in every column, and with 4 KiB pages every column of
+// a large map is another TLB miss. Advice only; nothing depends on it being taken.
+void advise_huge_pages(const std::vector<double>& buffer) {
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+  const auto begin = reinterpret_cast<std::uintptr_t>(buffer.data());
+  const std::uintptr_t end = begin + buffer.capacity() * sizeof(double);
+  const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t last = end & ~(kHuge - 1);
+  if (last > first) {
+    madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+  }
+#else
+  (void)buffer;
+#endif
+}
+
+// C(o..o+D, i) ← F C(o..o+D, i) for every column i ≥ o + D: the part of an entry's row
+// that lies in the later columns.
+template <int D>
+void transform_rows(double* c, std::size_t o, std::size_t n, const Matrix& F_dynamic) {
+  const auto d = static_cast<Eigen::Index>(F_dynamic.rows());
+  const Eigen::Matrix<double, D, D> F = F_dynamic;
+  Eigen::Matrix<double, D, 1> v(d);
+  for (std::size_t i = o + static_cast<std::size_t>(d); i < n; ++i) {
+    Eigen::Map<Eigen::Matrix<double, D, 1>> col(c + column_start(i) + o, d);
+    v.noalias() = F * col;
+    col = v;
+  }
+}
+
+// C += X Yᵀ on the packed upper triangle, X and Y column-major n×M: column j gets
+// C(0..j, j) += X(0..j, :) Y(j, :)ᵀ. Four columns at a time share each row of X, so C is
+// streamed once (read and written) while X is read from cache a quarter as often; the
+// inner loops are plain enough for the compiler to vectorise.
+template <int M>
+void rank_update(double* c, std::size_t n, const double* X, const double* Y) {
+  const std::size_t ld = n;
+  std::size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    double y[4][M];
+    for (int b = 0; b < 4; ++b) {
+      for (int t = 0; t < M; ++t) y[b][t] = Y[t * ld + j + b];
+    }
+    double* __restrict c0 = c + column_start(j);
+    double* __restrict c1 = c + column_start(j + 1);
+    double* __restrict c2 = c + column_start(j + 2);
+    double* __restrict c3 = c + column_start(j + 3);
+    for (std::size_t i = 0; i <= j; ++i) {
+      double s0 = 0.0;
+      double s1 = 0.0;
+      double s2 = 0.0;
+      double s3 = 0.0;
+      for (int t = 0; t < M; ++t) {
+        const double x = X[t * ld + i];
+        s0 += x * y[0][t];
+        s1 += x * y[1][t];
+        s2 += x * y[2][t];
+        s3 += x * y[3][t];
+      }
+      c0[i] += s0;
+      c1[i] += s1;
+      c2[i] += s2;
+      c3[i] += s3;
+    }
+    // The rows below the block's first column: j+1 of columns j+1..j+3, and so on.
+    for (int b = 1; b < 4; ++b) {
+      double* cb = c + column_start(j + b);
+      for (std::size_t i = j + 1; i <= j + b; ++i) {
+        double s = 0.0;
+        for (int t = 0; t < M; ++t) s += X[t * ld + i] * y[b][t];
+        cb[i] += s;
+      }
+    }
+  }
+  for (; j < n; ++j) {
+    double* cj = c + column_start(j);
+    for (std::size_t i = 0; i <= j; ++i) {
+      double s = 0.0;
+      for (int t = 0; t < M; ++t) s += X[t * ld + i] * Y[t * ld + j];
+      cj[i] += s;
+    }
+  }
+}
+
 // Cholesky factor of an innovation covariance, or a clear error.
 Eigen::LLT<Matrix> factor_innovation(const Matrix& S, const char* what) {
   if (!S.allFinite()) {
@@ -87,7 +178,10 @@ Eigen::LLT<Matrix> factor_innovation(const Matrix& S, const char* what) {
 // Access
 
 void StochasticMap::reserve(std::size_t dimension) {
-  if (dimension > n_) c_.reserve(column_start(dimension));
+  if (column_start(dimension) > c_.capacity()) {
+    c_.reserve(column_start(dimension));
+    advise_huge_pages(c_);
+  }
 }
 
 std::size_t StochasticMap::capacity() const {
@@ -273,6 +367,7 @@ void StochasticMap::grow(std::size_t dimension) {
   if (need > c_.capacity()) {
     // Geometric growth: the n² copy happens O(log n) times, amortised O(n) per dimension.
     c_.reserve(std::max(need, 2 * c_.capacity()));
+    advise_huge_pages(c_);
   }
   c_.resize(need);
 }
@@ -423,12 +518,40 @@ void StochasticMap::move(EntryId id, const Motion& motion, Linearization lineari
   if (!F_x.allFinite() || !F_y.allFinite()) {
     throw std::invalid_argument(what + ": Jacobians F_x, F_y are not finite");
   }
-  // B'ᵀ = C(:, R) F_xᵀ, A' = F_x C(x_R) F_xᵀ + F_y C(y) F_yᵀ [paper §4.1].
-  const Matrix G = gather(e.offset, e.dim);
-  const Matrix Bt = G * F_x.transpose();
-  const Matrix A = symmetrized(F_x * G.middleRows(e.offset, e.dim) * F_x.transpose() +
-                               F_y * motion.noise * F_y.transpose());
-  scatter(e.offset, e.dim, Bt, A);
+  // A' = F_x C(x_R) F_xᵀ + F_y C(y) F_yᵀ and B'_i = F_x C(x_R, x_i) [paper §4.1], in place
+  // on row and column R in one pass; the temporaries are allocated before it.
+  const std::size_t o = e.offset;
+  const int d = e.dim;
+  Matrix C_RR(d, d);
+  for (int r = 0; r < d; ++r) {
+    for (int c = 0; c < d; ++c) C_RR(r, c) = at(o + r, o + c);
+  }
+  const Matrix A = symmetrized(F_x * C_RR * F_x.transpose() + F_y * motion.noise * F_y.transpose());
+  Matrix above(static_cast<Eigen::Index>(o), d);  // C(0..o, R): d columns, contiguous
+  for (int c = 0; c < d; ++c) {
+    above.col(c) = Eigen::Map<const Vector>(c_.data() + column_start(o + c), o);
+  }
+  for (int c = 0; c < d; ++c) {
+    Eigen::Map<Vector>(c_.data() + column_start(o + c), o).noalias() =
+        above * F_x.row(c).transpose();
+  }
+  // Rows below: C(R, i) = C(i, R)ᵀ sits in column i, rows o..o+d.
+  switch (d) {
+    case 2:
+      transform_rows<2>(c_.data(), o, n_, F_x);
+      break;
+    case 3:
+      transform_rows<3>(c_.data(), o, n_, F_x);
+      break;
+    case 6:
+      transform_rows<6>(c_.data(), o, n_, F_x);
+      break;
+    default:
+      transform_rows<Eigen::Dynamic>(c_.data(), o, n_, F_x);
+  }
+  for (int c = 0; c < d; ++c) {
+    for (int r = 0; r <= c; ++r) c_[column_start(o + c) + o + r] = A(r, c);
+  }
   entries_[index].value = x_new;
   entries_[index].first = x_new;
 }
@@ -437,8 +560,22 @@ void StochasticMap::move(EntryId id, const Motion& motion, Linearization lineari
 // Case II, §4.2.2 - §4.2.3
 
 void StochasticMap::update_upper(const Matrix& X, const Matrix& Y) {
-  // Column j of the upper triangle: C(0..j, j) += X(0..j, :) Y(j, :)ᵀ. One pass over the
-  // stored numbers; X and Y (n×m) stay in cache.
+  const auto m = static_cast<int>(X.cols());
+  switch (m) {
+    case 1:
+      return rank_update<1>(c_.data(), n_, X.data(), Y.data());
+    case 2:
+      return rank_update<2>(c_.data(), n_, X.data(), Y.data());
+    case 3:
+      return rank_update<3>(c_.data(), n_, X.data(), Y.data());
+    case 4:
+      return rank_update<4>(c_.data(), n_, X.data(), Y.data());
+    case 6:
+      return rank_update<6>(c_.data(), n_, X.data(), Y.data());
+    default:
+      break;
+  }
+  // Other widths: column by column with Eigen's matrix-vector product.
   for (std::size_t j = 0; j < n_; ++j) {
     const auto len = static_cast<Eigen::Index>(j + 1);
     Eigen::Map<Vector>(c_.data() + column_start(j), len).noalias() +=
