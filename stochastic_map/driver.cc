@@ -123,6 +123,10 @@ Matrix noise_of(const ds::Graph& graph, std::size_t e) {
 
 g::Pose2d pose_of(const ds::Measurement& z) { return g::Pose2d(z(0), z(1), z(2)); }
 g::Point2d point_of(const ds::Measurement& z) { return g::Point2d(z(0), z(1)); }
+g::Pose3d pose3_from(const ds::Measurement& z) {
+  return g::from_vector(g::Vec7<double>(z.head<7>()));
+}
+g::Point3d point3_from(const ds::Measurement& z) { return g::Point3d(z.head<3>()); }
 
 // The Case II model of an edge, with its own error as r (geometry/errors2.h, shapes.h).
 Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
@@ -138,6 +142,8 @@ Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
       const ds::NodeKind kind = graph.node(n[0]).kind;
       if (kind == ds::NodeKind::kPose2) return pose_prior(n[0], pose_of(edge.z), noise);
       if (kind == ds::NodeKind::kPoint2) return point_prior(n[0], point_of(edge.z), noise);
+      if (kind == ds::NodeKind::kPose3) return pose_prior(n[0], pose3_from(edge.z), noise);
+      if (kind == ds::NodeKind::kPoint3) return point_prior(n[0], point3_from(edge.z), noise);
       break;
     }
     case ds::EdgeKind::kShape:
@@ -149,8 +155,9 @@ Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
       }
       break;
     case ds::EdgeKind::kRelativePose3:
+      return relative_pose(n[0], n[1], pose3_from(edge.z), noise);
     case ds::EdgeKind::kPosePoint3:
-      break;
+      return pose_point(n[0], n[1], point3_from(edge.z), noise);
   }
   throw std::invalid_argument(edge_text(graph, e) + ": the filter has no model for it");
 }
@@ -271,19 +278,28 @@ void Run::create(std::size_t node, std::size_t e) {
                                 ", which is no longer in the map (slam mode keeps only the "
                                 "current pose)");
   }
-  if (edge.kind == ds::EdgeKind::kRelativePose2) {
+  const bool relative =
+      edge.kind == ds::EdgeKind::kRelativePose2 || edge.kind == ds::EdgeKind::kRelativePose3;
+  const bool three_d = edge.kind == ds::EdgeKind::kRelativePose3;
+  if (relative) {
     if (options_.mode == Mode::kSlam) {
       // The robot moves (§4.1): its old pose is overwritten, i.e. marginalised.
       result_.estimate[*robot_] = result_.map.mean(other);
-      result_.map.move(other, odometry(pose_of(edge.z), noise, !second), update_.linearization);
+      const Motion motion = three_d ? odometry(pose3_from(edge.z), noise, !second)
+                                    : odometry(pose_of(edge.z), noise, !second);
+      result_.map.move(other, motion, update_.linearization);
       result_.map.rename(other, n.id);
       robot_ = node;
       record(StepKind::kMove, e);
       return;
     }
-    result_.map.add_object(n.id, relative_pose_entry(other, pose_of(edge.z), noise, !second));
+    result_.map.add_object(n.id,
+                           three_d ? relative_pose_entry(other, pose3_from(edge.z), noise, !second)
+                                   : relative_pose_entry(other, pose_of(edge.z), noise, !second));
   } else if (edge.kind == ds::EdgeKind::kPosePoint2) {
     result_.map.add_object(n.id, compounded_point(other, point_of(edge.z), noise));
+  } else if (edge.kind == ds::EdgeKind::kPosePoint3) {
+    result_.map.add_object(n.id, compounded_point(other, point3_from(edge.z), noise));
   } else {
     throw std::invalid_argument(edge_text(graph_, e) + ": cannot create a node from it");
   }

@@ -1,20 +1,9 @@
 #include "stochastic_map/gating.h"
 
-#include <boost/math/distributions/chi_squared.hpp>
 #include <stdexcept>
 #include <string>
 
 namespace smap::stochastic_map {
-
-double chi_square_quantile(double probability, int dof) {
-  if (!(probability > 0.0 && probability < 1.0)) {
-    throw std::invalid_argument("chi_square_quantile: probability must be in (0, 1), is " +
-                                std::to_string(probability));
-  }
-  if (dof < 1) throw std::invalid_argument("chi_square_quantile: dof must be at least 1");
-  const boost::math::chi_squared dist(dof);
-  return boost::math::quantile(dist, probability);
-}
 
 Gate gate(const StochasticMap& map, const Constraint& constraint, double probability,
           Linearization linearization) {

@@ -9,13 +9,14 @@
 #include <optional>
 #include <vector>
 
+#include "geometry/gaussian.h"
 #include "stochastic_map/stochastic_map.h"
 
 namespace smap::stochastic_map {
 
-/// The chi-square quantile of `dof` degrees of freedom at `probability` in (0, 1): the
-/// NIS below which a consistent measurement falls with that probability.
-double chi_square_quantile(double probability, int dof);
+/// chi_square_quantile(p, dof): the NIS below which a consistent measurement of dof rows
+/// falls with probability p (geometry/gaussian.h, Boost.Math).
+using geometry::chi_square_quantile;
 
 /// A Mahalanobis test: NIS = νᵀ S⁻¹ ν against χ²_m(p).
 struct Gate {

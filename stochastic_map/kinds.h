@@ -3,7 +3,10 @@
 //
 // The covariance C(x) is over the tangent δ of every entry. For the 2-D kinds the tangent
 // is the additive parameter vector of the paper, (x, y, φ) with φ wrapped and (x, y), so
-// x ⊞ δ = x + δ exactly as the paper differentiates.
+// x ⊞ δ = x + δ exactly as the paper differentiates. A 3-D pose (x, y, z, qx, qy, qz, qw)
+// has the tangent of geometry/pose3.h (docs/CONVENTIONS_3D.md): δ = (δt, δθ),
+// x ⊞ δ = (t + δt, R·Exp(δθ)), the rotation perturbed on the right with the full angle; a
+// 3-D point is additive.
 #pragma once
 
 #include <Eigen/Core>
@@ -13,6 +16,7 @@
 
 #include "datasets/graph.h"
 #include "geometry/angle.h"
+#include "geometry/pose3.h"
 
 namespace smap::stochastic_map {
 
@@ -26,7 +30,8 @@ using datasets::parameter_size;
 using datasets::tangent_size;
 
 /// x ⊞ δ, written over the scalar so that ceres::Jet runs it:
-///   pose2  (x + δx, y + δy, wrap(φ + δφ));   point2 (x + δx, y + δy).
+///   pose2  (x + δx, y + δy, wrap(φ + δφ));   point2 (x + δx, y + δy);
+///   pose3  (t + δt, q ⊗ Exp(δθ)) with q renormalised;   point3 p + δp.
 /// `x` has parameter_size(kind) numbers, `delta` tangent_size(kind), `out` parameter_size.
 template <typename T>
 void plus(EntryKind kind, const double* x, const T* delta, T* out) {
@@ -40,17 +45,36 @@ void plus(EntryKind kind, const double* x, const T* delta, T* out) {
       out[0] = T(x[0]) + delta[0];
       out[1] = T(x[1]) + delta[1];
       return;
-    case EntryKind::kPose3:
+    case EntryKind::kPose3: {
+      const geometry::Quaternion<T> q{T(x[6]), T(x[3]), T(x[4]), T(x[5])};
+      geometry::Quaternion<T> q_new =
+          q * geometry::so3_exp(geometry::Vec3<T>(delta[3], delta[4], delta[5]));
+      q_new.normalize();
+      for (int i = 0; i < 3; ++i) out[i] = T(x[i]) + delta[i];
+      out[3] = q_new.x();
+      out[4] = q_new.y();
+      out[5] = q_new.z();
+      out[6] = q_new.w();
+      return;
+    }
     case EntryKind::kPoint3:
-      break;
+      for (int i = 0; i < 3; ++i) out[i] = T(x[i]) + delta[i];
+      return;
   }
-  throw std::invalid_argument(std::string("stochastic map: no tangent update for a ") +
-                              datasets::to_string(kind) + " entry");
+  throw std::invalid_argument("stochastic map: unknown entry kind");
 }
 
 /// Whether the map can hold entries of this kind.
 inline bool is_supported(EntryKind kind) {
-  return kind == EntryKind::kPose2 || kind == EntryKind::kPoint2;
+  return kind == EntryKind::kPose2 || kind == EntryKind::kPoint2 || kind == EntryKind::kPose3 ||
+         kind == EntryKind::kPoint3;
 }
+
+/// The 3-D pose of a pose3 value (x, y, z, qx, qy, qz, qw), quaternion normalised.
+inline geometry::Pose3d pose3_of(const Value& v) {
+  return geometry::from_vector(geometry::Vec7<double>(v.head<7>()));
+}
+/// The value (x, y, z, qx, qy, qz, qw) of a 3-D pose.
+inline Value value_of(const geometry::Pose3d& x) { return Value(geometry::to_vector(x)); }
 
 }  // namespace smap::stochastic_map

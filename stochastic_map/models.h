@@ -18,7 +18,9 @@
 #include <vector>
 
 #include "geometry/point2.h"
+#include "geometry/point3.h"
 #include "geometry/pose2.h"
+#include "geometry/pose3.h"
 #include "stochastic_map/stochastic_map.h"
 
 namespace smap::stochastic_map {
@@ -46,6 +48,16 @@ Constraint point_prior(EntryId l, const geometry::Point2d& z, const Matrix& nois
 /// (geometry::rectangle): exact with C(v) = 0, loose with a tolerance C(v).
 Constraint rectangle(EntryId i, EntryId j, EntryId k, EntryId l, const Matrix& noise);
 
+/// 3-D counterparts, with the g2o errors of geometry/errors3.h (docs/CONVENTIONS_3D.md):
+/// EDGE_SE3:QUAT r = [t_E; vec(q_E)], E = z⁻¹ ⊕ (⊖x_i ⊕ x_j) (rotation error about half
+/// the angle); the point seen from a pose, r = R_iᵀ(p − t_i) − z; the pose prior
+/// r = [R_zᵀ(t − t_z); vec(q_z⁻¹ q)]; the point prior r = p − z. H w.r.t. the right
+/// tangent (δt, δθ) of every pose3 entry.
+Constraint relative_pose(EntryId i, EntryId j, const geometry::Pose3d& z, const Matrix& noise);
+Constraint pose_point(EntryId i, EntryId l, const geometry::Point3d& z, const Matrix& noise);
+Constraint pose_prior(EntryId i, const geometry::Pose3d& z, const Matrix& noise);
+Constraint point_prior(EntryId l, const geometry::Point3d& z, const Matrix& noise);
+
 // ---------------------------------------------------------------------------------------
 // Case I-b relations
 
@@ -62,6 +74,15 @@ NewEntry compounded_point(EntryId p, const geometry::Point2d& z, const Matrix& n
 NewEntry relative_pose_entry(EntryId from, const geometry::Pose2d& z, const Matrix& noise,
                              bool from_second = false);
 
+/// 3-D: x_new = x_p ⊕ z with C(z) in z's right tangent (G_x = J1⊕, G_z = J2⊕); a point
+/// p_new = x_p ⊕ z (G_x = [I, −R[z]×], G_z = R); a pose created by an EDGE_SE3:QUAT whose
+/// error r = [t_E; vec(q_E)] ~ (0, C(r)): x_j = x_i ⊕ z ⊕ E(r) (or x_i = x_j ⊕ ⊖(z ⊕ E(r))),
+/// where ∂E/∂r = diag(I, 2I) at r = 0 in E's right tangent (vec(q) is half the angle).
+NewEntry compounded_pose(EntryId p, const geometry::Pose3d& z, const Matrix& noise);
+NewEntry compounded_point(EntryId p, const geometry::Point3d& z, const Matrix& noise);
+NewEntry relative_pose_entry(EntryId from, const geometry::Pose3d& z, const Matrix& noise,
+                             bool from_second = false);
+
 // ---------------------------------------------------------------------------------------
 // Motions, §4.1
 
@@ -72,6 +93,12 @@ Motion compounding(const geometry::Pose2d& y, const Matrix& noise);
 /// F_x = J1⊕(x, z), F_y = J2⊕(x, z) · diag(R(z_φ), 1). `reversed`: the edge points from
 /// the new pose to the old one, x' = x ⊕ ⊖(z ⊕ r).
 Motion odometry(const geometry::Pose2d& z, const Matrix& noise, bool reversed = false);
+
+/// 3-D: x' = x ⊕ y (F_x = J1⊕ = [[I, −R[t_y]×], [0, R_yᵀ]], F_y = J2⊕) and odometry
+/// x' = x ⊕ (z ⊕ E(r)) of an EDGE_SE3:QUAT. The end-point form of J1⊕ is
+/// [[I, −[t' − t]× R], [0, R'ᵀ R]].
+Motion compounding(const geometry::Pose3d& y, const Matrix& noise);
+Motion odometry(const geometry::Pose3d& z, const Matrix& noise, bool reversed = false);
 
 // ---------------------------------------------------------------------------------------
 // Autodiff: a model written once over the scalar

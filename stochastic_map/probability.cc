@@ -3,11 +3,12 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "geometry/gaussian.h"
 
 namespace smap::stochastic_map {
 
@@ -144,7 +145,7 @@ double probability_within_mahalanobis(double k, int dof) {
   if (dof < 1 || !(k >= 0.0)) {
     throw std::invalid_argument("probability_within_mahalanobis: k ≥ 0 and dof ≥ 1");
   }
-  return boost::math::cdf(boost::math::chi_squared(dof), k * k);
+  return geometry::chi_square_cdf(k * k, dof);
 }
 
 double doorway_probability(const StochasticMap& map, EntryId door, EntryId robot,

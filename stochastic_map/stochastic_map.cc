@@ -13,6 +13,7 @@
 #endif
 
 #include "geometry/point2.h"
+#include "geometry/point3.h"
 #include "geometry/pose2.h"
 #include "stochastic_map/gating.h"
 
@@ -53,6 +54,9 @@ void check_value(EntryKind kind, const Value& v, const std::string& what) {
                                 std::to_string(parameter_size(kind)));
   }
   if (!v.allFinite()) throw std::invalid_argument(what + " is not finite");
+  if (kind == EntryKind::kPose3 && !(v.tail<4>().norm() > 1e-6)) {
+    throw std::invalid_argument(what + " has no rotation (zero quaternion)");
+  }
 }
 
 // x ⊞ δ into a Value of the right size.
@@ -85,7 +89,8 @@ void advise_huge_pages(const std::vector<double>& buffer) {
 // C(o..o+D, i) ← F C(o..o+D, i) for every column i ≥ o + D: the part of an entry's row
 // that lies in the later columns.
 template <int D>
-void transform_rows(double* c, std::size_t o, std::size_t n, const Matrix& F_dynamic) {
+void transform_rows(double* c, std::size_t o, std::size_t n,
+                    const Eigen::Ref<const Matrix>& F_dynamic) {
   const auto d = static_cast<Eigen::Index>(F_dynamic.rows());
   const Eigen::Matrix<double, D, D> F = F_dynamic;
   Eigen::Matrix<double, D, 1> v(d);
@@ -317,13 +322,26 @@ Relationship StochasticMap::relation(EntryId from, EntryId to) const {
     g::Mat2<double> J2;
     out.mean = g::transform_to(g::Pose2d(f.value), g::Point2d(t.value), &J1, &J2);
     J << J1, J2;
-  } else if (f.kind == EntryKind::kPoint2 &&
-             (t.kind == EntryKind::kPoint2 || t.kind == EntryKind::kPose2)) {
+  } else if (f.kind == EntryKind::kPose3 && t.kind == EntryKind::kPose3) {
+    g::Mat6<double> J1;
+    g::Mat6<double> J2;
+    out.mean = value_of(g::tail_to_tail(pose3_of(f.value), pose3_of(t.value), &J1, &J2));
+    J << J1, J2;
+  } else if (f.kind == EntryKind::kPose3 && t.kind == EntryKind::kPoint3) {
+    g::Mat36<double> J1;
+    g::Mat3<double> J2;
+    out.mean = g::transform_to(pose3_of(f.value), g::Point3d(t.value), &J1, &J2);
+    J << J1, J2;
+  } else if ((f.kind == EntryKind::kPoint2 &&
+              (t.kind == EntryKind::kPoint2 || t.kind == EntryKind::kPose2)) ||
+             (f.kind == EntryKind::kPoint3 &&
+              (t.kind == EntryKind::kPoint3 || t.kind == EntryKind::kPose3))) {
     // A point carries no orientation: the relation is the offset in world axes.
+    const int k = f.dim;
     out.mean = t.value;
-    out.mean.head<2>() -= f.value.head<2>();
+    out.mean.head(k) -= f.value.head(k);
     J.setZero();
-    J.leftCols(2).topRows(2) = -Eigen::Matrix2d::Identity();
+    J.leftCols(k).topRows(k) = -Matrix::Identity(k, k);
     J.rightCols(t.dim).setIdentity();
   } else {
     throw std::invalid_argument(std::string("relation: no relation from a ") +
@@ -336,19 +354,26 @@ Relationship StochasticMap::relation(EntryId from, EntryId to) const {
 
 Relationship StochasticMap::world_from(EntryId pose) const {
   const Entry& e = entry(pose, "world_from");
-  if (e.kind != EntryKind::kPose2) {
+  Relationship out;
+  Matrix J;
+  if (e.kind == EntryKind::kPose2) {
+    geometry::Mat3<double> J3;
+    out.mean = geometry::inverse(geometry::Pose2d(e.value), &J3);
+    J = J3;
+  } else if (e.kind == EntryKind::kPose3) {
+    geometry::Mat6<double> J6;
+    out.mean = value_of(geometry::inverse(pose3_of(e.value), &J6));
+    J = J6;
+  } else {
     throw std::invalid_argument("world_from: entry " + id_text(pose) + " is not a pose");
   }
-  geometry::Mat3<double> J;
-  Relationship out;
-  out.mean = geometry::inverse(geometry::Pose2d(e.value), &J);
   out.covariance = symmetrized(J * covariance(pose) * J.transpose());
   return out;
 }
 
 std::vector<SeenEntry> StochasticMap::view_from(EntryId pose) const {
   const Entry& e = entry(pose, "view_from");
-  if (e.kind != EntryKind::kPose2) {
+  if (!datasets::is_pose(e.kind)) {
     throw std::invalid_argument("view_from: entry " + id_text(pose) + " is not a pose");
   }
   std::vector<SeenEntry> out;
@@ -403,6 +428,7 @@ void StochasticMap::add_object(EntryId id, EntryKind kind, const Value& mean,
   check_covariance(covariance, tangent_size(kind), what + ": covariance");
   Value value = mean;
   if (kind == EntryKind::kPose2) value(2) = geometry::wrap_angle(value(2));
+  if (kind == EntryKind::kPose3) value = value_of(pose3_of(value));
   index_.reserve(entries_.size() + 1);
   entries_.reserve(entries_.size() + 1);
   add_entry(id, kind, value, Matrix(), symmetrized(covariance));
@@ -497,6 +523,36 @@ void StochasticMap::remove(EntryId id) {
 // --------------------------------------------------------------------------------------
 // Moving, §4.1
 
+void StochasticMap::transform_entry(std::size_t o, int d, const Eigen::Ref<const Matrix>& F,
+                                    const Eigen::Ref<const Matrix>& A, Matrix* work) {
+  // Rows above the block: columns o..o+d, rows 0..o, contiguous.
+  Matrix& above = *work;
+  for (int c = 0; c < d; ++c) {
+    above.col(c).head(o) = Eigen::Map<const Vector>(c_.data() + column_start(o + c), o);
+  }
+  for (int c = 0; c < d; ++c) {
+    Eigen::Map<Vector>(c_.data() + column_start(o + c), o).noalias() =
+        above.topRows(o) * F.row(c).transpose();
+  }
+  // Rows below: C(R, i) = C(i, R)ᵀ sits in column i, rows o..o+d.
+  switch (d) {
+    case 2:
+      transform_rows<2>(c_.data(), o, n_, F);
+      break;
+    case 3:
+      transform_rows<3>(c_.data(), o, n_, F);
+      break;
+    case 6:
+      transform_rows<6>(c_.data(), o, n_, F);
+      break;
+    default:
+      transform_rows<Eigen::Dynamic>(c_.data(), o, n_, F);
+  }
+  for (int c = 0; c < d; ++c) {
+    for (int r = 0; r <= c; ++r) c_[column_start(o + c) + o + r] = A(r, c);
+  }
+}
+
 void StochasticMap::move(EntryId id, const Motion& motion, Linearization linearization) {
   const std::string what = "move of " + id_text(id);
   const Entry& e = entry(id, "move");
@@ -527,31 +583,8 @@ void StochasticMap::move(EntryId id, const Motion& motion, Linearization lineari
     for (int c = 0; c < d; ++c) C_RR(r, c) = at(o + r, o + c);
   }
   const Matrix A = symmetrized(F_x * C_RR * F_x.transpose() + F_y * motion.noise * F_y.transpose());
-  Matrix above(static_cast<Eigen::Index>(o), d);  // C(0..o, R): d columns, contiguous
-  for (int c = 0; c < d; ++c) {
-    above.col(c) = Eigen::Map<const Vector>(c_.data() + column_start(o + c), o);
-  }
-  for (int c = 0; c < d; ++c) {
-    Eigen::Map<Vector>(c_.data() + column_start(o + c), o).noalias() =
-        above * F_x.row(c).transpose();
-  }
-  // Rows below: C(R, i) = C(i, R)ᵀ sits in column i, rows o..o+d.
-  switch (d) {
-    case 2:
-      transform_rows<2>(c_.data(), o, n_, F_x);
-      break;
-    case 3:
-      transform_rows<3>(c_.data(), o, n_, F_x);
-      break;
-    case 6:
-      transform_rows<6>(c_.data(), o, n_, F_x);
-      break;
-    default:
-      transform_rows<Eigen::Dynamic>(c_.data(), o, n_, F_x);
-  }
-  for (int c = 0; c < d; ++c) {
-    for (int r = 0; r <= c; ++r) c_[column_start(o + c) + o + r] = A(r, c);
-  }
+  Matrix work(static_cast<Eigen::Index>(o), d);
+  transform_entry(o, d, F_x, A, &work);
   entries_[index].value = x_new;
   entries_[index].first = x_new;
 }
@@ -720,6 +753,19 @@ UpdateReport StochasticMap::constrain(const Constraint& c, const UpdateOptions& 
         xi[b] = plus_value(es[b]->kind, x0[b], delta.data() + blocks[b].offset);
       }
       evaluate(xi, &r, &H);
+      if (options.linearization == Linearization::kCurrent) {
+        // H is w.r.t. the tangent at x_i; the iteration works in the prior's tangent:
+        // x⁻ ⊞ (δ_i + ε) = x_i ⊞ (J_r(δθ_i) ε) for a pose3's rotation, so H ← H J_r.
+        int col = 0;
+        for (std::size_t b = 0; b < blocks.size(); ++b) {
+          if (es[b]->kind == EntryKind::kPose3) {
+            const Eigen::Vector3d dtheta = delta.segment<3>(blocks[b].offset + 3);
+            H.middleCols(col + 3, 3) =
+                H.middleCols(col + 3, 3) * geometry::so3_right_jacobian(dtheta);
+          }
+          col += blocks[b].dim;
+        }
+      }
       gain_terms(H, &P, &S);
       llt = factor_innovation(S, what);
     }
@@ -767,8 +813,34 @@ UpdateReport StochasticMap::constrain(const Constraint& c, const UpdateOptions& 
     X = -Y;
   }
 
+  // A pose3 entry moved by δ has its covariance in the prior's tangent; in the tangent at
+  // x⁺ = x⁻ ⊞ δ it is F C Fᵀ with F = diag(I, J_r(δθ)), since R⁻·Exp(δθ + ε) =
+  // R⁺·Exp(J_r(δθ) ε). Applied per entry like a move without noise, after the update.
+  // Rotations below 1e-12 rad change C by less than its round-off and are skipped.
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  std::vector<std::pair<std::size_t, Mat6>> resets;
+  Matrix work;
+  for (const Entry& e : entries_) {
+    if (e.kind != EntryKind::kPose3) continue;
+    const Eigen::Vector3d dtheta = delta.segment<3>(e.offset + 3);
+    if (dtheta.norm() < 1e-12) continue;
+    Mat6 F = Mat6::Identity();
+    F.bottomRightCorner<3, 3>() = geometry::so3_right_jacobian(dtheta);
+    resets.emplace_back(e.offset, F);
+  }
+  if (!resets.empty()) work.resize(static_cast<Eigen::Index>(n_), 6);
+  Mat6 A;
+
   // Commit: nothing below allocates or throws.
   update_upper(X, Y);
+  for (const auto& [o, F] : resets) {
+    for (int r = 0; r < 6; ++r) {
+      for (int c2 = 0; c2 < 6; ++c2) A(r, c2) = at(o + r, o + c2);
+    }
+    const Mat6 FAF = F * A * F.transpose();  // fixed size: on the stack
+    A = 0.5 * (FAF + FAF.transpose());
+    transform_entry(o, 6, F, A, &work);
+  }
   for (std::size_t i = 0; i < entries_.size(); ++i) entries_[i].value = values[i];
   report.accepted = true;
   ++accepted_;

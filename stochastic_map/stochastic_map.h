@@ -212,6 +212,10 @@ class StochasticMap {
   Matrix joint(const std::vector<Involved>& blocks) const;
   // C(:, o..o+d) = M (n×d) for the rows outside the block, and the diagonal block = D.
   void scatter(std::size_t o, int d, const Matrix& M, const Matrix& D);
+  // Row and column of the entry at o (d dims) ← F C(R, :) (and C(:, R) Fᵀ), its diagonal
+  // block ← A; in place, one pass. `work` is a preallocated o×d (or larger) buffer.
+  void transform_entry(std::size_t o, int d, const Eigen::Ref<const Matrix>& F,
+                       const Eigen::Ref<const Matrix>& A, Matrix* work);
   // C += X Yᵀ on the stored upper triangle (X Yᵀ symmetric).
   void update_upper(const Matrix& X, const Matrix& Y);
   void grow(std::size_t dimension);

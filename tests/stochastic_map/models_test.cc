@@ -5,8 +5,12 @@
 #include <Eigen/Eigenvalues>
 #include <iostream>
 #include <random>
+#include <tuple>
+#include <type_traits>
 
 #include "geometry/errors2.h"
+#include "geometry/errors3.h"
+#include "geometry/jacobian_check.h"
 #include "geometry/shapes.h"
 #include "map_testing.h"
 
@@ -172,6 +176,99 @@ TEST(Models, ConstraintJacobiansMatchAutodiffAndCentralDifferences) {
                   .cwiseAbs()
                   .maxCoeff(),
               1e-8);
+  }
+}
+
+// The same 2-D models through geometry/jacobian_check.h (autodiff and Ridders' differences
+// of the geometry/ functions against the map models' H, split into its blocks).
+TEST(Models, TwoDimensionalModelsPassTheJacobianCheck) {
+  const Matrix C3 = Matrix::Identity(3, 3);
+  const Matrix C2 = Matrix::Identity(2, 2);
+  g::JacobianCheckOptions angles;
+  angles.angle_outputs = {2};
+  const auto sample_two_poses = [](std::mt19937_64& rng) {
+    std::uniform_real_distribution<double> u(-2.0, 2.0);
+    return std::make_pair(g::Pose2d(u(rng), u(rng), 1.5 * u(rng)),
+                          g::Pose2d(u(rng), u(rng), 1.5 * u(rng)));
+  };
+  const g::Pose2d z(0.7, -0.4, 2.9);  // near ±π, where the wrap matters
+  const auto blocks = [](const Matrix& H, int split) {
+    return std::make_pair(Matrix(H.leftCols(split)), Matrix(H.rightCols(H.cols() - split)));
+  };
+  {
+    const auto f = [z](const auto& a, const auto& b) {
+      using T = typename std::decay_t<decltype(a)>::Scalar;
+      return g::relative_pose_error(a, b, g::Pose2<T>(z.cast<T>()));
+    };
+    const auto jac = [&](const g::Pose2d& a, const g::Pose2d& b) {
+      const auto [A, B] = blocks(analytic(relative_pose(0, 1, z, C3), {Value(a), Value(b)}), 3);
+      return std::make_pair(g::Mat3<double>(A), g::Mat3<double>(B));
+    };
+    const g::JacobianReport r = g::check_jacobians_random(f, jac, sample_two_poses, 50, 1, angles);
+    EXPECT_TRUE(r.passed()) << r.summary();
+  }
+  {
+    const auto f = [z](const auto& a, const auto& b) {
+      using T = typename std::decay_t<decltype(a)>::Scalar;
+      const g::Pose2<T> h = g::tail_to_tail(a, b);
+      return g::Pose2<T>(h(0) - T(z(0)), h(1) - T(z(1)), g::wrap_angle(T(h(2) - T(z(2)))));
+    };
+    const auto jac = [&](const g::Pose2d& a, const g::Pose2d& b) {
+      const auto [A, B] = blocks(analytic(sensed_pose(0, 1, z, C3), {Value(a), Value(b)}), 3);
+      return std::make_pair(g::Mat3<double>(A), g::Mat3<double>(B));
+    };
+    const g::JacobianReport r = g::check_jacobians_random(f, jac, sample_two_poses, 50, 2, angles);
+    EXPECT_TRUE(r.passed()) << r.summary();
+  }
+  {
+    const g::Point2d zp(0.3, 1.1);
+    const auto f = [zp](const auto& a, const auto& l) {
+      using T = typename std::decay_t<decltype(a)>::Scalar;
+      return g::pose_point_error(a, l, g::Point2<T>(zp.cast<T>()));
+    };
+    const auto jac = [&](const g::Pose2d& a, const g::Point2d& l) {
+      const auto [A, B] = blocks(analytic(pose_point(0, 1, zp, C2), {Value(a), Value(l)}), 3);
+      return std::make_pair(g::Mat23<double>(A), g::Mat2<double>(B));
+    };
+    const auto sample = [](std::mt19937_64& rng) {
+      std::uniform_real_distribution<double> u(-2.0, 2.0);
+      return std::make_pair(g::Pose2d(u(rng), u(rng), 1.5 * u(rng)), g::Point2d(u(rng), u(rng)));
+    };
+    const g::JacobianReport r = g::check_jacobians_random(f, jac, sample, 50, 3);
+    EXPECT_TRUE(r.passed()) << r.summary();
+  }
+  {
+    const auto f = [z](const auto& a) {
+      using T = typename std::decay_t<decltype(a)>::Scalar;
+      return g::pose_prior_error(a, g::Pose2<T>(z.cast<T>()));
+    };
+    const auto jac = [&](const g::Pose2d& a) {
+      return g::Mat3<double>(analytic(pose_prior(0, z, C3), {Value(a)}));
+    };
+    const auto sample = [](std::mt19937_64& rng) {
+      std::uniform_real_distribution<double> u(-2.0, 2.0);
+      return g::Pose2d(u(rng), u(rng), 1.5 * u(rng));
+    };
+    const g::JacobianReport r = g::check_jacobians_random(f, jac, sample, 50, 4, angles);
+    EXPECT_TRUE(r.passed()) << r.summary();
+  }
+  {
+    const auto f = [](const auto& a, const auto& b, const auto& c, const auto& d) {
+      return g::rectangle(a, b, c, d);
+    };
+    const auto jac = [&](const g::Point2d& a, const g::Point2d& b, const g::Point2d& c,
+                         const g::Point2d& d) {
+      const Matrix H = analytic(rectangle(0, 1, 2, 3, Matrix::Zero(3, 3)),
+                                {Value(a), Value(b), Value(c), Value(d)});
+      return std::make_tuple(
+          g::Mat32<double>(H.middleCols(0, 2)), g::Mat32<double>(H.middleCols(2, 2)),
+          g::Mat32<double>(H.middleCols(4, 2)), g::Mat32<double>(H.middleCols(6, 2)));
+    };
+    const g::JacobianReport r =
+        g::check_jacobians_at(f, jac,
+                              std::make_tuple(g::Point2d(0.1, 2.0), g::Point2d(0.0, 0.0),
+                                              g::Point2d(4.0, -0.2), g::Point2d(4.1, 1.9)));
+    EXPECT_TRUE(r.passed()) << r.summary();
   }
 }
 
@@ -397,6 +494,204 @@ TEST(Models, LooseRectangleMovesThePointsLess) {
   // And leaves more uncertainty than the exact one.
   EXPECT_GT(loose.covariance().trace(), exact.covariance().trace());
 }
+
+// ---------------------------------------------------------------------------------------
+// 3-D models: Jacobians w.r.t. the right tangent (δt, δθ) of each pose3
+
+namespace three_d {
+
+Value random_pose3(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d t(2 * u(rng), 2 * u(rng), 2 * u(rng));
+  const Eigen::Vector3d w(1.5 * u(rng), 1.5 * u(rng), 1.5 * u(rng));
+  g::Pose3d x;
+  x.t = t;
+  x.q = g::so3_exp(w);
+  return value_of(x);
+}
+Value random_point3(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  return Value(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+}
+
+struct RelativePose3Functor {
+  g::Pose3d z;
+  template <typename T>
+  void operator()(const T* xi, const T* xj, T* r) const {
+    const auto pose = [](const T* v) {
+      g::Pose3<T> p;
+      p.t = g::Vec3<T>(v[0], v[1], v[2]);
+      p.q = g::Quaternion<T>(v[6], v[3], v[4], v[5]);
+      return p;
+    };
+    const g::Vec6<T> e = g::relative_pose_error(pose(xi), pose(xj), z.cast<T>());
+    for (int i = 0; i < 6; ++i) r[i] = e(i);
+  }
+};
+struct PosePoint3Functor {
+  g::Point3d z;
+  template <typename T>
+  void operator()(const T* xi, const T* l, T* r) const {
+    g::Pose3<T> p;
+    p.t = g::Vec3<T>(xi[0], xi[1], xi[2]);
+    p.q = g::Quaternion<T>(xi[6], xi[3], xi[4], xi[5]);
+    const g::Vec3<T> e =
+        g::pose_point_error(p, g::Point3<T>(l[0], l[1], l[2]), g::Point3<T>(z.cast<T>()));
+    for (int i = 0; i < 3; ++i) r[i] = e(i);
+  }
+};
+struct PosePrior3Functor {
+  g::Pose3d z;
+  template <typename T>
+  void operator()(const T* x, T* r) const {
+    g::Pose3<T> p;
+    p.t = g::Vec3<T>(x[0], x[1], x[2]);
+    p.q = g::Quaternion<T>(x[6], x[3], x[4], x[5]);
+    const g::Vec6<T> e = g::pose_prior_error(p, z.cast<T>());
+    for (int i = 0; i < 6; ++i) r[i] = e(i);
+  }
+};
+
+TEST(Models3d, ConstraintJacobiansMatchAutodiffAndCentralDifferences) {
+  std::mt19937 rng(21);
+  const EntryKind P = EntryKind::kPose3;
+  const EntryKind L = EntryKind::kPoint3;
+  const std::vector<bool> none6(6, false);
+  const std::vector<bool> none3(3, false);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Value xi = random_pose3(rng);
+    const Value xj = random_pose3(rng);
+    const Value l = random_point3(rng);
+    const g::Pose3d z = pose3_of(random_pose3(rng));
+    const g::Point3d zp = g::Point3d(random_point3(rng));
+    const Matrix C6 = Matrix::Identity(6, 6);
+    const Matrix C3 = Matrix::Identity(3, 3);
+    expect_jacobians(relative_pose(0, 1, z, C6),
+                     autodiff_constraint<6, P, P>({0, 1}, RelativePose3Functor{z}, C6), {P, P},
+                     {xi, xj}, none6);
+    expect_jacobians(pose_point(0, 1, zp, C3),
+                     autodiff_constraint<3, P, L>({0, 1}, PosePoint3Functor{zp}, C3), {P, L},
+                     {xi, l}, none3);
+    expect_jacobians(pose_prior(0, z, C6), autodiff_constraint<6, P>({0}, PosePrior3Functor{z}, C6),
+                     {P}, {xi}, none6);
+    const Matrix Hp = analytic(point_prior(0, zp, C3), {l});
+    EXPECT_EQ(Hp, Matrix::Identity(3, 3));
+  }
+}
+
+// g(x ⊞ δ) ⊟ g(x) for a pose3 or point3 output.
+Vector output_minus(EntryKind kind, const Value& a, const Value& b) {
+  if (kind == EntryKind::kPose3) return g::minus(pose3_of(a), pose3_of(b));
+  return a - b;
+}
+
+// ∂g/∂δ_x and ∂g/∂z of a 3-D relation by central differences on the manifold;
+// `make(h, t)` rebuilds it with its z perturbed by h in tangent direction t.
+template <typename Make>
+void expect_relation3_jacobians(const NewEntry& e, Make make, const Value& parent, int dz) {
+  const int d = tangent_size(e.kind);
+  Value x_new;
+  Matrix G_x;
+  Matrix G_z;
+  e.g({&parent}, &x_new, &G_x, &G_z);
+  Matrix Gx_cd(d, 6);
+  for (int t = 0; t < 6; ++t) {
+    Value xp = parent;
+    Value xm = parent;
+    Vector dv = Vector::Zero(6);
+    dv(t) = kStep;
+    plus(EntryKind::kPose3, parent.data(), dv.data(), xp.data());
+    dv(t) = -kStep;
+    plus(EntryKind::kPose3, parent.data(), dv.data(), xm.data());
+    Value yp;
+    Value ym;
+    e.g({&xp}, &yp, nullptr, nullptr);
+    e.g({&xm}, &ym, nullptr, nullptr);
+    Gx_cd.col(t) =
+        (output_minus(e.kind, yp, x_new) - output_minus(e.kind, ym, x_new)) / (2.0 * kStep);
+  }
+  Matrix Gz_cd(d, dz);
+  for (int t = 0; t < dz; ++t) {
+    Value yp;
+    Value ym;
+    make(kStep, t).g({&parent}, &yp, nullptr, nullptr);
+    make(-kStep, t).g({&parent}, &ym, nullptr, nullptr);
+    Gz_cd.col(t) =
+        (output_minus(e.kind, yp, x_new) - output_minus(e.kind, ym, x_new)) / (2.0 * kStep);
+  }
+  EXPECT_LE((G_x - Gx_cd).cwiseAbs().maxCoeff(), 1e-7) << G_x << "\n\n" << Gx_cd;
+  EXPECT_LE((G_z - Gz_cd).cwiseAbs().maxCoeff(), 1e-7) << G_z << "\n\n" << Gz_cd;
+}
+
+// The g2o error's noise enters as E(r) = (r_t, q with vec(q) = r_q).
+g::Pose3d error_pose(const Vector& r) {
+  g::Pose3d E;
+  E.t = r.head<3>();
+  const Eigen::Vector3d v = r.tail<3>();
+  E.q = g::Quaternion<double>(std::sqrt(1.0 - v.squaredNorm()), v(0), v(1), v(2));
+  return E;
+}
+
+TEST(Models3d, RelationAndMotionJacobiansMatchCentralDifferences) {
+  std::mt19937 rng(22);
+  const Matrix C6 = Matrix::Identity(6, 6);
+  const Matrix C3 = Matrix::Identity(3, 3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Value x = random_pose3(rng);
+    const g::Pose3d z = pose3_of(random_pose3(rng));
+    const g::Point3d zp = g::Point3d(random_point3(rng));
+    expect_relation3_jacobians(
+        compounded_pose(0, z, C6),
+        [&](double h, int t) {
+          Vector d = Vector::Zero(6);
+          d(t) = h;
+          return compounded_pose(0, g::plus(z, g::Vec6<double>(d)), C6);
+        },
+        x, 6);
+    expect_relation3_jacobians(
+        compounded_point(0, zp, C3),
+        [&](double h, int t) {
+          g::Point3d zz = zp;
+          zz(t) += h;
+          return compounded_point(0, zz, C3);
+        },
+        x, 3);
+    for (const bool reversed : {false, true}) {
+      expect_relation3_jacobians(
+          relative_pose_entry(0, z, C6, reversed),
+          [&](double h, int t) {
+            Vector r = Vector::Zero(6);
+            r(t) = h;
+            return relative_pose_entry(0, g::compose(z, error_pose(r)), C6, reversed);
+          },
+          x, 6);
+      // The odometry motion is the same function of (x, r).
+      const NewEntry e = relative_pose_entry(0, z, C6, reversed);
+      Value unused;
+      Matrix G_x;
+      Matrix G_z;
+      e.g({&x}, &unused, &G_x, &G_z);
+      Value x_new;
+      Matrix F_x;
+      Matrix F_y;
+      odometry(z, C6, reversed).f(x, &x_new, &F_x, &F_y);
+      EXPECT_LE((F_x - G_x).cwiseAbs().maxCoeff(), 1e-14);
+      EXPECT_LE((F_y - G_z).cwiseAbs().maxCoeff(), 1e-14);
+      EXPECT_LE((x_new - unused).norm(), 1e-14);
+    }
+    // compounding's end-point form of J1⊕ equals J1⊕.
+    const Motion m = compounding(z, C6);
+    Value x_new;
+    Matrix F_x;
+    Matrix F_y;
+    m.f(x, &x_new, &F_x, &F_y);
+    Matrix F_end;
+    m.endpoint_jacobian(x, x_new, &F_end);
+    EXPECT_LE((F_end - F_x).cwiseAbs().maxCoeff(), 1e-13);
+  }
+}
+
+}  // namespace three_d
 
 }  // namespace
 }  // namespace smap::stochastic_map

@@ -10,6 +10,7 @@
 
 #include "geometry/errors2.h"
 #include "geometry/pose2.h"
+#include "geometry/pose3.h"
 #include "map_testing.h"
 #include "stochastic_map/models.h"
 
@@ -644,6 +645,194 @@ TEST(StochasticMap, RemoveAndRename) {
   EXPECT_FALSE(map.contains(3));
   EXPECT_EQ(map.mean(300), m);
   EXPECT_THROW(map.rename(300, 0), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------
+// 3-D entries: right-perturbed rotations
+
+g::Pose3d random_pose3(std::mt19937& rng, double scale = 1.0) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  g::Pose3d x;
+  x.t = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2.0 * scale;
+  x.q = g::so3_exp(Eigen::Vector3d(Eigen::Vector3d(u(rng), u(rng), u(rng)) * scale));
+  return x;
+}
+
+// A 3-D map: a chain of poses by g2o edges and points seen from them.
+StochasticMap random_map3(std::mt19937& rng, int poses, int points) {
+  StochasticMap map;
+  map.add_object(0, EntryKind::kPose3, value_of(random_pose3(rng)), random_spd(rng, 6, 0.01, 0.05));
+  std::uniform_int_distribution<int> any(0, poses - 1);
+  for (int i = 1; i < poses; ++i) {
+    map.add_object(
+        i, relative_pose_entry(i - 1, random_pose3(rng, 0.5), random_spd(rng, 6, 1e-3, 1e-2)));
+  }
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  for (int l = 0; l < points; ++l) {
+    map.add_object(1000 + l, compounded_point(any(rng), g::Point3d(u(rng), u(rng), u(rng)),
+                                              random_spd(rng, 3, 1e-3, 1e-2)));
+  }
+  return map;
+}
+
+TEST(StochasticMap3d, TreeEqualsComposedOdometryAndChainPropagation) {
+  std::mt19937 rng(31);
+  const int K = 15;
+  StochasticMap map;
+  map.add_object(0, EntryKind::kPose3, value_of(g::Pose3d{}), Matrix::Zero(6, 6));
+  std::vector<g::Pose3d> z(K);
+  std::vector<Matrix> Cr(K);
+  for (int k = 1; k < K; ++k) {
+    z[k] = random_pose3(rng, 0.4);
+    Cr[k] = random_spd(rng, 6, 1e-4, 1e-2);
+    map.add_object(k, relative_pose_entry(k - 1, z[k], Cr[k]));
+  }
+  // x_k = x_{k−1} ⊕ z_k ⊕ E(r_k): ∂x_k/∂x_{k−1} = J1⊕(x_{k−1}, z_k) and
+  // ∂x_k/∂r_k = J2⊕(x_{k−1}, z_k)·J2⊕(z_k, I)·diag(I, 2I) (vec(q) is half the angle).
+  std::vector<g::Pose3d> x(K);
+  Matrix G = Matrix::Zero(6 * K, 6 * K);
+  Matrix Crr = Matrix::Zero(6 * K, 6 * K);
+  for (int k = 1; k < K; ++k) {
+    g::Mat6<double> J1;
+    g::Mat6<double> J2;
+    x[k] = g::compose(x[k - 1], z[k], &J1, &J2);
+    g::Mat6<double> J1z;
+    g::Mat6<double> J2z;
+    g::compose(z[k], g::Pose3d{}, &J1z, &J2z);
+    g::Mat6<double> half = g::Mat6<double>::Identity();
+    half.bottomRightCorner<3, 3>() *= 2.0;
+    G.middleRows(6 * k, 6) = J1 * G.middleRows(6 * (k - 1), 6);
+    G.block(6 * k, 6 * k, 6, 6) = J2 * J2z * half;
+    Crr.block(6 * k, 6 * k, 6, 6) = Cr[k];
+  }
+  const Matrix expect = G * Crr * G.transpose();
+  for (int k = 0; k < K; ++k) {
+    EXPECT_LE(g::minus(pose3_of(map.mean(k)), x[k]).norm(), 1e-12) << k;
+  }
+  EXPECT_LE(max_abs(map.covariance() - expect), 1e-12 * std::max(1.0, max_abs(expect)));
+}
+
+TEST(StochasticMap3d, EkfUpdateMatchesDenseEquation16WithTheTangentMovedToTheNewMean) {
+  std::mt19937 rng(32);
+  for (int trial = 0; trial < 4; ++trial) {
+    StochasticMap map = random_map3(rng, 5, 3);
+    const Constraint c =
+        trial % 2 == 0
+            ? relative_pose(0, 4, random_pose3(rng, 0.5), random_spd(rng, 6, 1e-3, 1e-2))
+            : pose_point(2, 1001, g::Point3d(0.5, -0.3, 0.2), random_spd(rng, 3, 1e-3, 1e-2));
+    // Dense: δ = K(−r), C' = C − K H C in the prior's tangent, then C⁺ = F C' Fᵀ with
+    // F = diag(I, J_r(δθ)) per pose, the covariance of x⁺ ⊟ x̂⁺.
+    Vector r;
+    const Matrix H = testing::dense_jacobian(map, c, &r);
+    const Matrix C = map.covariance();
+    const Matrix S = H * C * H.transpose() + c.noise;
+    const Matrix K = C * H.transpose() * S.inverse();
+    const Vector delta = K * (-r);
+    const Matrix Cp = C - K * H * C;
+    Matrix F = Matrix::Identity(C.rows(), C.cols());
+    std::vector<Value> expect_mean;
+    for (const EntryId id : map.ids()) {
+      const auto o = static_cast<Eigen::Index>(map.offset(id));
+      const int d = tangent_size(map.kind(id));
+      Value v = map.mean(id);
+      plus(map.kind(id), map.mean(id).data(), delta.data() + o, v.data());
+      expect_mean.push_back(v);
+      if (map.kind(id) == EntryKind::kPose3) {
+        F.block(o + 3, o + 3, 3, 3) =
+            g::so3_right_jacobian(Eigen::Vector3d(delta.segment<3>(o + 3)));
+      }
+      (void)d;
+    }
+    const Matrix expect = F * Cp * F.transpose();
+    map.constrain(c);
+    std::size_t k = 0;
+    for (const EntryId id : map.ids()) {
+      EXPECT_LE((map.mean(id) - expect_mean[k++]).norm(), 1e-12);
+    }
+    EXPECT_LE(max_abs(map.covariance() - expect), 1e-13);
+    // The reset matters: the prior-tangent covariance is measurably different.
+    EXPECT_GT(max_abs(Cp - expect), 1e-9);
+  }
+}
+
+TEST(StochasticMap3d, IteratedEkfFindsTheMinimumOfTheLinearisedPosterior) {
+  // At its fixed point the IEKF minimises, in the prior's tangent δ (x = x⁻ ⊞ δ),
+  //   J(δ) = δᵀ C⁻¹ δ + r(x⁻ ⊞ δ)ᵀ C(v)⁻¹ r(x⁻ ⊞ δ):
+  // its gradient, taken here by central differences through ⊞, vanishes.
+  std::mt19937 rng(33);
+  StochasticMap map = random_map3(rng, 3, 0);
+  const Relationship y = map.relation(0, 2);
+  g::Pose3d z = pose3_of(y.mean);
+  z = g::plus(z,
+              g::Vec6<double>((g::Vec6<double>() << 0.2, -0.1, 0.1, 0.3, -0.2, 0.25).finished()));
+  const Matrix Cv = 1e-4 * Matrix::Identity(6, 6);
+  const Constraint c = relative_pose(0, 2, z, Cv);
+  const StochasticMap prior = map;
+  UpdateOptions iekf;
+  iekf.max_iterations = 50;
+  iekf.step_tolerance = 1e-14;
+  const UpdateReport report = map.constrain(c, iekf);
+  EXPECT_GT(report.iterations, 2);
+  EXPECT_LE(report.last_step, 1e-12);
+  // Recover δ = x⁺ ⊟ x⁻ and evaluate the gradient of J at it.
+  const Eigen::Index n = static_cast<Eigen::Index>(prior.dimension());
+  Vector delta(n);
+  for (const EntryId id : prior.ids()) {
+    const auto o = static_cast<Eigen::Index>(prior.offset(id));
+    delta.segment(o, 6) = g::minus(pose3_of(map.mean(id)), pose3_of(prior.mean(id)));
+  }
+  const Matrix C_inv = prior.covariance().inverse();
+  const Matrix Cv_inv = Cv.inverse();
+  const auto cost = [&](const Vector& d) {
+    std::vector<Value> v;
+    for (const EntryId id : c.entries) {
+      Value p = prior.mean(id);
+      plus(EntryKind::kPose3, prior.mean(id).data(), d.data() + prior.offset(id), p.data());
+      v.push_back(p);
+    }
+    Vector r;
+    c.r({&v[0], &v[1]}, &r, nullptr);
+    return d.dot(C_inv * d) + r.dot(Cv_inv * r);
+  };
+  Vector grad(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Vector dp = delta;
+    Vector dm = delta;
+    dp(i) += 1e-6;
+    dm(i) -= 1e-6;
+    grad(i) = (cost(dp) - cost(dm)) / 2e-6;
+  }
+  Vector g0(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Vector dp = Vector::Zero(n);
+    Vector dm = Vector::Zero(n);
+    dp(i) += 1e-6;
+    dm(i) -= 1e-6;
+    g0(i) = (cost(dp) - cost(dm)) / 2e-6;
+  }
+  EXPECT_LE(grad.norm(), 1e-4 * g0.norm())
+      << "gradient at the IEKF estimate " << grad.norm() << ", at the prior " << g0.norm();
+}
+
+TEST(StochasticMap3d, RelationIsTailToTailWithTheCrossCovariance) {
+  std::mt19937 rng(34);
+  StochasticMap map = random_map3(rng, 4, 2);
+  g::Mat6<double> J1;
+  g::Mat6<double> J2;
+  const g::Pose3d y = g::tail_to_tail(pose3_of(map.mean(1)), pose3_of(map.mean(3)), &J1, &J2);
+  Matrix joint(12, 12);
+  joint << map.covariance(1), map.covariance(1, 3), map.covariance(3, 1), map.covariance(3);
+  Matrix J(6, 12);
+  J << J1, J2;
+  const Relationship rel = map.relation(1, 3);
+  EXPECT_LE(g::minus(pose3_of(rel.mean), y).norm(), 1e-15);
+  EXPECT_LE(max_abs(rel.covariance - J * joint * J.transpose()), 1e-15);
+  const Relationship w = map.world_from(2);
+  g::Mat6<double> Ji;
+  const g::Pose3d inv = g::inverse(pose3_of(map.mean(2)), &Ji);
+  EXPECT_LE(g::minus(pose3_of(w.mean), inv).norm(), 1e-15);
+  EXPECT_LE(max_abs(w.covariance - Ji * map.covariance(2) * Ji.transpose()), 1e-15);
+  EXPECT_EQ(map.view_from(0).size(), map.size() - 1);
 }
 
 }  // namespace
