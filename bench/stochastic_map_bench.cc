@@ -4,6 +4,10 @@
 // of the same numbers. At the end the log-log slopes and the bandwidth ratio are printed.
 //
 //   bench_stochastic_map        the per-operation benchmarks (about a minute)
+//   bench_stochastic_map --smap_dataset=FILE [--smap_mode=full|slam]
+//       [--smap_solver=ekf|iekf|fej] --benchmark_filter=Dataset
+//                               one run of the driver over FILE (opt-in, long): wall time,
+//                               state size, peak RSS against 8·n² bytes, chi², updates
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
@@ -18,6 +22,9 @@
 #include <string>
 #include <vector>
 
+#include "datasets/io.h"
+#include "datasets/objective.h"
+#include "stochastic_map/driver.h"
 #include "stochastic_map/models.h"
 #include "stochastic_map/stochastic_map.h"
 
@@ -130,6 +137,38 @@ BENCHMARK(BM_CaseII)->Apply(sizes);
 BENCHMARK(BM_CaseIIJoseph)->Apply(sizes);
 BENCHMARK(BM_StreamCopy)->Apply(sizes);
 
+// One full run of the driver over a dataset (registered only with --smap_dataset).
+struct DatasetRun {
+  std::string path;
+  sm::DriverOptions options;
+};
+
+void run_dataset(benchmark::State& state, const DatasetRun& run) {
+  const smap::datasets::Graph graph = smap::datasets::read_graph(run.path);
+  sm::DriverOptions options = run.options;
+  options.progress = [](const sm::Progress& p) {
+    std::fprintf(stderr, "\r  %zu/%zu steps, %.0f s, state %zu, %zu accepted, %zu rejected%s",
+                 p.steps_done, p.steps_total, p.seconds, p.state_size, p.accepted, p.rejected,
+                 p.finished ? "\n" : "");
+  };
+  for (auto _ : state) {
+    const sm::DriverResult result = sm::run_filter(graph, options);
+    state.counters["state_size"] = static_cast<double>(result.state_size);
+    state.counters["accepted"] = static_cast<double>(result.accepted);
+    state.counters["rejected"] = static_cast<double>(result.rejected);
+    state.counters["chi2"] = smap::datasets::chi2(graph, result.estimate);
+    state.counters["filter_s"] = result.seconds;
+    const double n = static_cast<double>(result.state_size);
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    const double peak = 1024.0 * static_cast<double>(usage.ru_maxrss);  // ru_maxrss is KiB
+    state.counters["peak_rss_GB"] = peak / 1e9;
+    state.counters["8n2_GB"] = 8.0 * n * n / 1e9;
+    state.counters["peak_over_8n2"] = peak / (8.0 * n * n);
+    state.counters["packed_GB"] = static_cast<double>(result.covariance_bytes) / 1e9;
+  }
+}
+
 // Keeps (n, time) of every run to fit the slopes afterwards.
 class Collector : public benchmark::ConsoleReporter {
  public:
@@ -168,9 +207,13 @@ double slope(const std::vector<Collector::Point>& p) {
 }
 
 void summary(const Collector& c) {
+  const bool any = std::any_of(c.points.begin(), c.points.end(), [](const auto& kv) {
+    return kv.first.rfind("BM_Dataset", 0) != 0 && kv.second.size() >= 2;
+  });
+  if (!any) return;
   std::printf("\nlog-log slopes of time against n (least squares over n = 100 .. 10000):\n");
   for (const auto& [name, p] : c.points) {
-    if (name == "BM_Dataset" || p.size() < 2) continue;
+    if (name.rfind("BM_Dataset", 0) == 0 || p.size() < 2) continue;
     std::printf("  %-16s %.2f   (local:", name.c_str(), slope(p));
     for (std::size_t i = 1; i < p.size(); ++i) {
       std::printf(" %.2f", slope({p[i - 1], p[i]}));
@@ -197,6 +240,38 @@ void summary(const Collector& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Our own flags first; the rest goes to Google Benchmark.
+  DatasetRun dataset;
+  std::vector<char*> rest;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&](const char* flag) -> const char* {
+      const std::string f = std::string(flag) + "=";
+      return a.rfind(f, 0) == 0 ? argv[i] + f.size() : nullptr;
+    };
+    if (const char* v = value("--smap_dataset")) {
+      dataset.path = v;
+    } else if (const char* v = value("--smap_mode")) {
+      dataset.options.mode = std::string(v) == "slam" ? sm::Mode::kSlam : sm::Mode::kFull;
+    } else if (const char* v = value("--smap_solver")) {
+      const std::string s = v;
+      dataset.options.solver = s == "iekf"  ? sm::Solver::kIekf
+                               : s == "fej" ? sm::Solver::kFej
+                                            : sm::Solver::kEkf;
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  argc = static_cast<int>(rest.size());
+  argv = rest.data();
+  if (!dataset.path.empty()) {
+    const std::string name = std::string("BM_Dataset/") + to_string(dataset.options.solver) + "/" +
+                             to_string(dataset.options.mode);
+    benchmark::RegisterBenchmark(name.c_str(), run_dataset, dataset)
+        ->Iterations(1)
+        ->UseRealTime()
+        ->Unit(benchmark::kSecond);
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   Collector collector;
