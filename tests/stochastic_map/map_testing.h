@@ -1,4 +1,4 @@
-// Shared helpers of the stochastic_map tests: random maps, dense references and
+// Shared pieces of the stochastic_map tests: random maps, dense references and
 // snapshots for the "unchanged on error" checks.
 #pragma once
 
