@@ -8,7 +8,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "batch_ls/manifolds.h"
 #include "geometry/errors2.h"
+#include "geometry/errors3.h"
 #include "geometry/shapes.h"
 
 namespace smap::batch_ls {
@@ -165,6 +167,94 @@ class RectangleCost final : public ceres::SizedCostFunction<3, 2, 2, 2, 2> {
   SquareRoot<3> S_;
 };
 
+// 3-D poses: the errors' Jacobians are w.r.t. the right tangent δ = (δt, δθ) of
+// geometry/pose3.h; Ceres wants them w.r.t. the 7 stored numbers and multiplies by
+// Pose3Manifold's PlusJacobian diag(I, ½M(q)), so the ambient Jacobian handed over is
+// J_tangent · diag(I, 2M(q)ᵀ) (manifolds.h), which that product turns back into J_tangent.
+template <int R>
+void set_pose3_jacobian(double* out, const double* x, const Eigen::Matrix<double, R, 6>& J) {
+  RowMajorMap<R, 7> jacobian(out);
+  jacobian.template leftCols<3>() = J.template leftCols<3>();
+  jacobian.template rightCols<4>() =
+      J.template rightCols<3>() * pose3_rotation_minus_jacobian(x + 3);
+}
+
+template <typename T>
+g::Pose3<T> pose3_of(const T* p) {
+  return g::from_vector(g::Vec7<T>(Eigen::Map<const g::Vec7<T>>(p)));
+}
+
+/// EDGE_SE3:QUAT between world poses x_i, x_j (geometry::relative_pose_error):
+///   r̃ = S·[t_E; vec(q_E)],  E = z⁻¹ ⊕ (⊖x_i ⊕ x_j).
+class RelativePose3Cost final : public ceres::SizedCostFunction<6, 7, 7> {
+ public:
+  RelativePose3Cost(const g::Pose3d& z, const SquareRoot<6>& S) : z_(z), S_(S) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    g::Mat6<double> J1;
+    g::Mat6<double> J2;
+    const bool want_1 = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool want_2 = jacobians != nullptr && jacobians[1] != nullptr;
+    const g::Vec6<double> r =
+        g::relative_pose_error(pose3_of(parameters[0]), pose3_of(parameters[1]), z_,
+                               want_1 ? &J1 : nullptr, want_2 ? &J2 : nullptr);
+    set_residual<double, 6>(residuals, S_ * r);
+    if (want_1) set_pose3_jacobian<6>(jacobians[0], parameters[0], S_ * J1);
+    if (want_2) set_pose3_jacobian<6>(jacobians[1], parameters[1], S_ * J2);
+    return true;
+  }
+
+ private:
+  g::Pose3d z_;  ///< x_ij measured: frame j in frame i
+  SquareRoot<6> S_;
+};
+
+/// Prior on a 3-D pose (geometry::pose_prior_error): r̃ = S·[t_E; vec(q_E)], E = z⁻¹ ⊕ x.
+class Pose3PriorCost final : public ceres::SizedCostFunction<6, 7> {
+ public:
+  Pose3PriorCost(const g::Pose3d& z, const SquareRoot<6>& S) : z_(z), S_(S) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    g::Mat6<double> J;
+    const bool want = jacobians != nullptr && jacobians[0] != nullptr;
+    const g::Vec6<double> r = g::pose_prior_error(pose3_of(parameters[0]), z_, want ? &J : nullptr);
+    set_residual<double, 6>(residuals, S_ * r);
+    if (want) set_pose3_jacobian<6>(jacobians[0], parameters[0], S_ * J);
+    return true;
+  }
+
+ private:
+  g::Pose3d z_;  ///< the prior pose, world frame
+  SquareRoot<6> S_;
+};
+
+/// Pose→point in 3-D (geometry::pose_point_error): r̃ = S·(R_iᵀ(l − t_i) − z).
+class PosePoint3Cost final : public ceres::SizedCostFunction<3, 7, 3> {
+ public:
+  PosePoint3Cost(const Eigen::Vector3d& z, const SquareRoot<3>& S) : z_(z), S_(S) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    g::Mat36<double> J1;
+    g::Mat3<double> J2;
+    const bool want_1 = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool want_2 = jacobians != nullptr && jacobians[1] != nullptr;
+    const g::Point3d l(parameters[1][0], parameters[1][1], parameters[1][2]);
+    const g::Point3d r = g::pose_point_error(pose3_of(parameters[0]), l, g::Point3d(z_),
+                                             want_1 ? &J1 : nullptr, want_2 ? &J2 : nullptr);
+    set_residual<double, 3>(residuals, S_ * r);
+    if (want_1) set_pose3_jacobian<3>(jacobians[0], parameters[0], S_ * J1);
+    if (want_2) set_jacobian<3, 3>(jacobians[1], S_ * J2);
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d z_;  ///< the point measured in frame i
+  SquareRoot<3> S_;
+};
+
 // ---------------------------------------------------------------------------------------
 // Autodiff twins: the same templated geometry/ functions on ceres::Jet.
 // ---------------------------------------------------------------------------------------
@@ -231,6 +321,40 @@ struct RectangleResidual {
     const Eigen::Matrix<T, 3, 1> h =
         g::rectangle(point2_of(p_i), point2_of(p_j), point2_of(p_k), point2_of(p_l));
     set_residual<T, 3>(residuals, S.cast<T>() * (h - z.cast<T>()));
+    return true;
+  }
+  Eigen::Vector3d z;
+  SquareRoot<3> S;
+};
+
+struct RelativePose3Residual {
+  template <typename T>
+  bool operator()(const T* x_i, const T* x_j, T* residuals) const {
+    const g::Vec6<T> r = g::relative_pose_error(pose3_of(x_i), pose3_of(x_j), z.template cast<T>());
+    set_residual<T, 6>(residuals, S.cast<T>() * r);
+    return true;
+  }
+  g::Pose3d z;
+  SquareRoot<6> S;
+};
+
+struct Pose3PriorResidual {
+  template <typename T>
+  bool operator()(const T* x, T* residuals) const {
+    const g::Vec6<T> r = g::pose_prior_error(pose3_of(x), z.template cast<T>());
+    set_residual<T, 6>(residuals, S.cast<T>() * r);
+    return true;
+  }
+  g::Pose3d z;
+  SquareRoot<6> S;
+};
+
+struct PosePoint3Residual {
+  template <typename T>
+  bool operator()(const T* x_i, const T* l, T* residuals) const {
+    const g::Point3<T> r = g::pose_point_error(pose3_of(x_i), g::Point3<T>(l[0], l[1], l[2]),
+                                               g::Point3<T>(z.cast<T>()));
+    set_residual<T, 3>(residuals, S.cast<T>() * r);
     return true;
   }
   Eigen::Vector3d z;
@@ -326,6 +450,10 @@ std::unique_ptr<ceres::CostFunction> create_cost_function(const datasets::Graph&
         return make<PointPriorCost<2>, PointPriorResidual<2>, 2, 2>(
             family, Eigen::Vector2d(edge.z.head<2>()), SquareRoot<2>(S));
       }
+      if (kind == NodeKind::kPose3) {
+        return make<Pose3PriorCost, Pose3PriorResidual, 6, 7>(family, pose3_of(edge.z.data()),
+                                                              SquareRoot<6>(S));
+      }
       if (kind == NodeKind::kPoint3) {
         return make<PointPriorCost<3>, PointPriorResidual<3>, 3, 3>(
             family, Eigen::Vector3d(edge.z.head<3>()), SquareRoot<3>(S));
@@ -339,8 +467,11 @@ std::unique_ptr<ceres::CostFunction> create_cost_function(const datasets::Graph&
       }
       break;
     case EdgeKind::kRelativePose3:
+      return make<RelativePose3Cost, RelativePose3Residual, 6, 7, 7>(
+          family, pose3_of(edge.z.data()), SquareRoot<6>(S));
     case EdgeKind::kPosePoint3:
-      break;
+      return make<PosePoint3Cost, PosePoint3Residual, 3, 7, 3>(
+          family, Eigen::Vector3d(edge.z.head<3>()), SquareRoot<3>(S));
   }
   throw std::invalid_argument(describe(edge) + ": no residual for this edge kind");
 }

@@ -38,11 +38,14 @@ struct CostOptions {
 };
 
 /// The cost function of edge `edge` of `graph`: whitened residual S·r(x) with r the
-/// edge's error (geometry/errors2.h, shapes.h; datasets/objective.h), one parameter block
-/// per entry of edge.nodes in that order, each laid out as the node's value
-/// (datasets/graph.h). Jacobians are w.r.t. those ambient parameters; with the manifolds
-/// of manifolds.h they are also the tangent Jacobians (2-D: identity Plus Jacobian).
-/// Throws std::invalid_argument for an edge kind without a residual here or a bad Ω.
+/// edge's error (geometry/errors2.h, errors3.h, shapes.h; datasets/objective.h), one
+/// parameter block per entry of edge.nodes in that order, each laid out as the node's
+/// value (datasets/graph.h). Jacobians are w.r.t. those ambient parameters, made so that
+/// Ceres' product with the manifold's PlusJacobian (manifolds.h) is the tangent Jacobian of
+/// geometry/: for 2-D poses and points they are the same, for a 3-D pose the analytic cost
+/// returns J_tangent · Pose3Manifold::MinusJacobian. Throws std::invalid_argument for an
+/// edge kind without a residual, an edge that uses a node twice, or a bad Ω (each message
+/// names the edge and its line).
 std::unique_ptr<ceres::CostFunction> create_cost_function(const datasets::Graph& graph,
                                                           std::size_t edge,
                                                           const CostOptions& options = {});

@@ -13,7 +13,9 @@
 #include "batch_ls/problem.h"
 #include "geometry/angle.h"
 #include "geometry/point2.h"
+#include "geometry/point3.h"
 #include "geometry/pose2.h"
+#include "geometry/pose3.h"
 
 namespace smap::batch_ls {
 
@@ -29,6 +31,7 @@ using datasets::NodeKind;
 constexpr double kTwoPi = 2.0 * g::kPi<double>;
 
 g::Pose2d pose2(const datasets::NodeValue& v) { return g::Pose2d(v(0), v(1), v(2)); }
+g::Pose3d pose3(const datasets::NodeValue& v) { return g::from_vector(g::Vec7<double>(v)); }
 
 // The information an edge is weighted with, exact edges as in CostOptions.
 Eigen::MatrixXd weight_of(const Edge& edge) {
@@ -143,6 +146,15 @@ Estimate odometry_guess(const Graph& graph, const Estimate& seed) {
       }
       case EdgeKind::kPosePoint2:
         x[i] = g::transform_from(pose2(x[a]), g::Point2d(edge.z.head<2>()));
+        break;
+      case EdgeKind::kRelativePose3: {
+        const g::Pose3d z = pose3(edge.z);
+        x[i] = g::to_vector(b == i ? g::compose(pose3(x[a]), z)
+                                   : g::compose(pose3(x[b]), g::inverse(z)));
+        break;
+      }
+      case EdgeKind::kPosePoint3:
+        x[i] = g::transform_from(pose3(x[a]), g::Point3d(edge.z.head<3>()));
         break;
       default:
         throw std::invalid_argument(std::string("odometry guess: cannot compose a ") +

@@ -13,7 +13,8 @@ namespace smap::batch_ls {
 /// point its first observation) is placed by compounding its creator's measurement onto
 /// the already placed node [paper §3.2.1]:
 ///   pose  x_j = x_i ⊕ z_ij   (or x_i = x_j ⊕ ⊖z_ij when the edge points backwards),
-///   point l   = x_i ⊕ z_il.
+///   point l   = x_i ⊕ z_il,
+/// in 2-D (geometry/pose2.h, point2.h) and 3-D (pose3.h, point3.h: unit quaternions).
 /// Roots (each component's first node) and fixed nodes keep their value in `seed`
 /// (aligned with graph.nodes()). The result zeroes the chi² of the creator edges, i.e.
 /// it lies on a spanning tree of the graph.

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "geometry/angle.h"
+#include "geometry/pose3.h"
 
 namespace smap::batch_ls {
 
@@ -16,40 +17,6 @@ using RowMajor67 = Eigen::Matrix<double, 6, 7, Eigen::RowMajor>;
 
 // q = (x, y, z, w) in memory, Eigen's coefficient order.
 using ConstQuaternionMap = Eigen::Map<const Eigen::Quaterniond>;
-
-// Exp(θ) = (sin(a/2) θ/a, cos(a/2)), a = |θ|; below a = 1e-8 the Taylor series
-// sin(a/2)/a = 1/2 − a²/48 is exact in double precision.
-Eigen::Quaterniond exp_so3(const Eigen::Vector3d& theta) {
-  const double a2 = theta.squaredNorm();
-  const double a = std::sqrt(a2);
-  const double k = a < 1e-8 ? 0.5 - a2 / 48.0 : std::sin(0.5 * a) / a;
-  Eigen::Quaterniond q;
-  q.vec() = k * theta;
-  q.w() = a < 1e-8 ? 1.0 - a2 / 8.0 : std::cos(0.5 * a);
-  return q;
-}
-
-// Log(q) = 2·atan2(|v|, w)·v/|v| for unit q, after flipping q to w ≥ 0; small |v|:
-// 2·atan2(n, w)/n = (2/w)(1 − n²/(3w²)) + O(n⁴).
-Eigen::Vector3d log_so3(Eigen::Quaterniond q) {
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-  const double n2 = q.vec().squaredNorm();
-  const double n = std::sqrt(n2);
-  const double w = q.w();
-  const double k = n < 1e-8 ? 2.0 / w * (1.0 - n2 / (3.0 * w * w)) : 2.0 * std::atan2(n, w) / n;
-  return k * q.vec();
-}
-
-// M(q) = ∂(q ⊗ (v, 0))/∂v, rows (qx, qy, qz, qw).
-Eigen::Matrix<double, 4, 3> quaternion_tangent(const double* q) {
-  const double x = q[0], y = q[1], z = q[2], w = q[3];
-  Eigen::Matrix<double, 4, 3> M;
-  M << w, -z, y,  //
-      z, w, -x,   //
-      -y, x, w,   //
-      -x, -y, -z;
-  return M;
-}
 
 }  // namespace
 
@@ -87,7 +54,7 @@ bool Pose2Manifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
 bool Pose3Manifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
   for (int k = 0; k < 3; ++k) x_plus_delta[k] = x[k] + delta[k];
   const Eigen::Quaterniond q =
-      ConstQuaternionMap(x + 3) * exp_so3(Eigen::Vector3d(delta[3], delta[4], delta[5]));
+      ConstQuaternionMap(x + 3) * geometry::so3_exp(Eigen::Vector3d(delta[3], delta[4], delta[5]));
   // Renormalise: the product of two unit quaternions drifts by rounding only, but the
   // drift would accumulate over hundreds of iterations.
   Eigen::Map<Eigen::Quaterniond>(x_plus_delta + 3) = q.normalized();
@@ -104,8 +71,8 @@ bool Pose3Manifold::PlusJacobian(const double* x, double* jacobian) const {
 
 bool Pose3Manifold::Minus(const double* y, const double* x, double* y_minus_x) const {
   for (int k = 0; k < 3; ++k) y_minus_x[k] = y[k] - x[k];
-  const Eigen::Vector3d theta =
-      log_so3(ConstQuaternionMap(x + 3).conjugate() * ConstQuaternionMap(y + 3));
+  const Eigen::Vector3d theta = geometry::so3_log(
+      Eigen::Quaterniond(ConstQuaternionMap(x + 3).conjugate() * ConstQuaternionMap(y + 3)));
   for (int k = 0; k < 3; ++k) y_minus_x[3 + k] = theta[k];
   return true;
 }
@@ -114,7 +81,7 @@ bool Pose3Manifold::MinusJacobian(const double* x, double* jacobian) const {
   Eigen::Map<RowMajor67> J(jacobian);
   J.setZero();
   J.topLeftCorner<3, 3>().setIdentity();
-  J.bottomRightCorner<3, 4>() = 2.0 * quaternion_tangent(x + 3).transpose();
+  J.bottomRightCorner<3, 4>() = pose3_rotation_minus_jacobian(x + 3);
   return true;
 }
 

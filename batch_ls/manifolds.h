@@ -6,6 +6,8 @@
 
 #include <ceres/manifold.h>
 
+#include <Eigen/Core>
+
 namespace smap::batch_ls {
 
 /// The 2-D pose block (x, y, φ), the paper's additive spatial variables (§2.1), with the
@@ -48,5 +50,24 @@ class Pose3Manifold final : public ceres::Manifold {
   bool Minus(const double* y, const double* x, double* y_minus_x) const override;
   bool MinusJacobian(const double* x, double* jacobian) const override;
 };
+
+/// M(q) = ∂(q ⊗ (v, 0))/∂v for q = (x, y, z, w) in memory: the rotation block of
+/// Pose3Manifold's PlusJacobian is ½·M(q).
+inline Eigen::Matrix<double, 4, 3> quaternion_tangent(const double* q) {
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  Eigen::Matrix<double, 4, 3> M;
+  M << w, -z, y,  //
+      z, w, -x,   //
+      -y, x, w,   //
+      -x, -y, -z;
+  return M;
+}
+
+/// The rotation block 2·M(q)ᵀ of Pose3Manifold's MinusJacobian: a Jacobian J w.r.t. the
+/// tangent δθ becomes J·2M(q)ᵀ w.r.t. the four quaternion numbers, and Ceres' product with
+/// the PlusJacobian block ½M(q) gives J back (M(q)ᵀM(q) = I₃ for unit q).
+inline Eigen::Matrix<double, 3, 4> pose3_rotation_minus_jacobian(const double* q) {
+  return 2.0 * quaternion_tangent(q).transpose();
+}
 
 }  // namespace smap::batch_ls

@@ -38,16 +38,29 @@ namespace ds = smap::datasets;
 
 const std::vector<std::string> kSmall = {"2d/intel_943.g2o", "2d/input_MITb_g2o.g2o",
                                          "2d/FR079_P_toro.graph"};
-const std::vector<std::string> k2d = {
-    "2d/intel.g2o",          "2d/input_INTEL_g2o.g2o",  "2d/intel_943.g2o",
-    "2d/input_MITb_g2o.g2o", "2d/killian.g2o",          "2d/input_M3500_g2o.g2o",
-    "2d/input_M3500b_g2o.g2o", "2d/M3500a.graph",       "2d/M3500b.graph",
-    "2d/M3500c.graph",       "2d/manhattanOlson3500.g2o", "2d/manhattan.g2o",
-    "2d/FR079_P_toro.graph", "2d/FRH_P_toro.graph",     "2d/city10000.g2o",
-    "2d/ais2klinik.g2o",     "landmark/victoria_park.g2o"};
-const std::vector<std::string> k3d = {"3d/tinyGrid3D.g2o",     "3d/smallGrid3D.g2o",
-                                      "3d/sphere2500.g2o",     "3d/sphere2500a.g2o",
-                                      "3d/sphere_bignoise_vertex3.g2o", "3d/parking-garage.g2o",
+const std::vector<std::string> k2d = {"2d/intel.g2o",
+                                      "2d/input_INTEL_g2o.g2o",
+                                      "2d/intel_943.g2o",
+                                      "2d/input_MITb_g2o.g2o",
+                                      "2d/killian.g2o",
+                                      "2d/input_M3500_g2o.g2o",
+                                      "2d/input_M3500b_g2o.g2o",
+                                      "2d/M3500a.graph",
+                                      "2d/M3500b.graph",
+                                      "2d/M3500c.graph",
+                                      "2d/manhattanOlson3500.g2o",
+                                      "2d/manhattan.g2o",
+                                      "2d/FR079_P_toro.graph",
+                                      "2d/FRH_P_toro.graph",
+                                      "2d/city10000.g2o",
+                                      "2d/ais2klinik.g2o",
+                                      "landmark/victoria_park.g2o"};
+const std::vector<std::string> k3d = {"3d/tinyGrid3D.g2o",
+                                      "3d/smallGrid3D.g2o",
+                                      "3d/sphere2500.g2o",
+                                      "3d/sphere2500a.g2o",
+                                      "3d/sphere_bignoise_vertex3.g2o",
+                                      "3d/parking-garage.g2o",
                                       "3d/cubicle.g2o"};
 
 std::string data_path(const std::string& name) { return std::string(SMAP_DATA_DIR) + "/" + name; }
@@ -81,9 +94,8 @@ const bl::BatchResult& optimum_of(const std::string& name) {
   auto it = cache.find(name);
   if (it == cache.end()) {
     it = cache
-             .emplace(name, bl::solve(graph_of(name),
-                                      options_for(bl::CostFamily::kAnalytic,
-                                                  bl::SparseLibrary::kSuiteSparse)))
+             .emplace(name, bl::solve(graph_of(name), options_for(bl::CostFamily::kAnalytic,
+                                                                  bl::SparseLibrary::kSuiteSparse)))
              .first;
   }
   return it->second;
@@ -118,7 +130,8 @@ void BM_Solve(benchmark::State& state, std::string name, bl::CostFamily family,
     const std::size_t baseline = smap::compare::current_rss_bytes();
     smap::compare::reset_peak_rss();
     result = bl::solve(graph, options);
-    peak = std::max(peak, smap::compare::peak_rss_bytes() - std::min(baseline, smap::compare::peak_rss_bytes()));
+    peak = std::max(peak, smap::compare::peak_rss_bytes() -
+                              std::min(baseline, smap::compare::peak_rss_bytes()));
   }
   state.counters["initial_chi2"] = result.initial_chi2;
   state.counters["final_chi2"] = result.final_chi2;
@@ -207,8 +220,7 @@ void write_tables(std::ostream& out, const std::vector<std::string>& names) {
         << fixed(a.residual_jacobian_seconds, 3) << " | "
         << fixed(autodiff.result.residual_jacobian_seconds, 3) << " | "
         << fixed(autodiff.result.residual_jacobian_seconds / a.residual_jacobian_seconds, 2)
-        << " | " << fixed(eigen.result.seconds, 3) << " | " << fixed(analytic.peak_mib, 1)
-        << " |\n"
+        << " | " << fixed(eigen.result.seconds, 3) << " | " << fixed(analytic.peak_mib, 1) << " |\n"
         << std::flush;
   }
 
@@ -348,10 +360,10 @@ int main(int argc, char** argv) {
             ->Unit(benchmark::kMillisecond);
         for (const bl::SparseLibrary library :
              {bl::SparseLibrary::kSuiteSparse, bl::SparseLibrary::kEigen}) {
-          benchmark::RegisterBenchmark(("BM_Solve/" + name + "/" + bl::to_string(family) + "/" +
-                                        bl::to_string(library))
-                                           .c_str(),
-                                       BM_Solve, name, family, library)
+          benchmark::RegisterBenchmark(
+              ("BM_Solve/" + name + "/" + bl::to_string(family) + "/" + bl::to_string(library))
+                  .c_str(),
+              BM_Solve, name, family, library)
               ->Unit(benchmark::kMillisecond)
               ->Iterations(1);
         }

@@ -144,6 +144,63 @@ std::vector<Eigen::MatrixXd> central_differences(
   return out;
 }
 
+// r(x ⊞ δ) as a cost function of the tangent steps δ (one block per parameter block, at
+// the given base point), with the Jacobian J_ambient(x)·PlusJacobian(x) at δ = 0 — the
+// tangent Jacobian Ceres uses. ceres::GradientChecker differentiates the ambient numbers
+// with Ridders' method, whose tableau (Ceres 2.1) returns a derivative off by ~1e-4 along
+// some quaternion components even where central differences agree with autodiff to 1e-9;
+// in the tangent the checker sees a function of δ alone.
+class TangentCost final : public ceres::CostFunction {
+ public:
+  TangentCost(const ceres::CostFunction& cost, std::vector<const double*> base,
+              std::vector<const ceres::Manifold*> manifolds)
+      : cost_(cost), base_(std::move(base)), manifolds_(std::move(manifolds)) {
+    set_num_residuals(cost.num_residuals());
+    for (std::size_t k = 0; k < base_.size(); ++k) {
+      mutable_parameter_block_sizes()->push_back(manifolds_[k] == nullptr
+                                                     ? cost.parameter_block_sizes()[k]
+                                                     : manifolds_[k]->TangentSize());
+    }
+  }
+
+  bool Evaluate(double const* const* delta, double* residuals, double** jacobians) const override {
+    std::vector<Eigen::VectorXd> points;
+    std::vector<const double*> blocks;
+    for (std::size_t k = 0; k < base_.size(); ++k) {
+      const int ambient = cost_.parameter_block_sizes()[k];
+      Eigen::VectorXd y(ambient);
+      if (manifolds_[k] == nullptr) {
+        y = Eigen::Map<const Eigen::VectorXd>(base_[k], ambient) +
+            Eigen::Map<const Eigen::VectorXd>(delta[k], ambient);
+      } else {
+        manifolds_[k]->Plus(base_[k], delta[k], y.data());
+      }
+      points.push_back(y);
+    }
+    for (const auto& y : points) blocks.push_back(y.data());
+    if (jacobians == nullptr) return cost_.Evaluate(blocks.data(), residuals, nullptr);
+    const Evaluation e = evaluate(cost_, blocks, manifolds_);
+    Eigen::Map<Eigen::VectorXd>(residuals, num_residuals()) = e.residual;
+    for (std::size_t k = 0; k < base_.size(); ++k) {
+      if (jacobians[k] == nullptr) continue;
+      // The product J_ambient·PlusJacobian leaves round-off (~1e-16 of the block's scale)
+      // where the tangent Jacobian has a structural zero; the checker's relative test would
+      // weigh that against numeric noise, so it is zeroed.
+      Eigen::MatrixXd J = e.jacobians[k];
+      const double scale = std::max(1.0, J.cwiseAbs().maxCoeff());
+      J = (J.array().abs() < 1e-13 * scale).select(0.0, J);
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          jacobians[k], num_residuals(), J.cols()) = J;
+    }
+    return true;
+  }
+
+ private:
+  const ceres::CostFunction& cost_;
+  std::vector<const double*> base_;
+  std::vector<const ceres::Manifold*> manifolds_;
+};
+
 struct Agreement {
   double residual = 0;  ///< max |r_analytic − r_autodiff| / max(1, |r|)
   double jacobian = 0;  ///< max |J_analytic − J_autodiff| / max(1, |J|)
@@ -185,46 +242,104 @@ testing::SimulatedGraph rich_graph(unsigned seed) {
   return testing::simulate(s);
 }
 
+testing::SimulatedGraph rich_graph_3d(unsigned seed) {
+  testing::Simulation s;
+  s.poses = 25;
+  s.loops = 8;
+  s.landmarks = 8;
+  s.pose_prior = true;
+  s.seed = seed;
+  return testing::simulate3d(s);
+}
+
 TEST(CostFunctions, AnalyticMatchesAutodiffOnEveryEdgeKind) {
   for (const unsigned seed : {1u, 2u, 3u}) {
-    const testing::SimulatedGraph sim = rich_graph(seed);
-    // Every 2-D kind is present: odometry/loops, observations, priors, the rectangle.
-    std::set<std::string> kinds;
-    for (const auto& e : sim.graph.edges()) kinds.insert(datasets::to_string(e.kind));
-    ASSERT_EQ(kinds.size(), 4u);
-    for (const datasets::Estimate& at : {sim.graph.values(), sim.truth}) {
-      const Agreement a = compare_families(sim.graph, at);
-      EXPECT_EQ(a.edges, sim.graph.num_edges());
-      EXPECT_LT(a.residual, 1e-10) << "seed " << seed;
-      EXPECT_LT(a.jacobian, 1e-10) << "seed " << seed;
+    for (const testing::SimulatedGraph& sim : {rich_graph(seed), rich_graph_3d(seed)}) {
+      // Every kind is present: odometry/loops, observations, priors (pose and point), and in
+      // 2-D the rectangle.
+      std::set<std::string> kinds;
+      std::set<datasets::NodeKind> prior_kinds;
+      for (const auto& e : sim.graph.edges()) {
+        kinds.insert(datasets::to_string(e.kind));
+        if (e.kind == datasets::EdgeKind::kPrior)
+          prior_kinds.insert(sim.graph.node(e.nodes[0]).kind);
+      }
+      ASSERT_EQ(kinds.size(), sim.graph.dimension() == 2 ? 4u : 3u);
+      ASSERT_EQ(prior_kinds.size(), 2u);
+      for (const datasets::Estimate& at : {sim.graph.values(), sim.truth}) {
+        const Agreement a = compare_families(sim.graph, at);
+        EXPECT_EQ(a.edges, sim.graph.num_edges());
+        EXPECT_LT(a.residual, 1e-10) << "seed " << seed;
+        EXPECT_LT(a.jacobian, 1e-10) << "seed " << seed;
+      }
     }
   }
 }
 
+// Every edge of shared datasets, at the file's values.
+class CostFunctionsOnDataset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CostFunctionsOnDataset, AnalyticMatchesAutodiffOnEveryEdge) {
+  if (!testing::have_dataset(GetParam())) {
+    GTEST_SKIP() << GetParam() << " not in " << SMAP_DATA_DIR;
+  }
+  const Graph& graph = testing::dataset(GetParam());
+  const Agreement a = compare_families(graph, graph.values());
+  EXPECT_EQ(a.edges, graph.num_edges());
+  EXPECT_LT(a.residual, 1e-10);
+  EXPECT_LT(a.jacobian, 1e-10);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedDatasets, CostFunctionsOnDataset,
+                         ::testing::Values("2d/intel_943.g2o", "2d/input_MITb_g2o.g2o",
+                                           "2d/M3500b.graph", "2d/manhattan.g2o",
+                                           "landmark/victoria_park.g2o", "3d/sphere2500.g2o",
+                                           "3d/parking-garage.g2o", "3d/smallGrid3D.g2o"),
+                         [](const auto& info) { return testing::test_name(info.param); });
+
 TEST(CostFunctions, JacobiansMatchCentralDifferencesAndGradientChecker) {
-  const testing::SimulatedGraph sim = rich_graph(4);
-  const Graph& graph = sim.graph;
-  const datasets::Estimate x = graph.values();
-  ceres::NumericDiffOptions numeric;
-  for (std::size_t e = 0; e < graph.num_edges(); ++e) {
-    const datasets::Edge& edge = graph.edges()[e];
-    std::vector<const double*> blocks;
-    for (const datasets::NodeId id : edge.nodes) blocks.push_back(x[graph.index_of(id)].data());
-    const auto manifolds = manifolds_of(graph, edge);
-    for (const CostFamily family : {CostFamily::kAnalytic, CostFamily::kAutodiff}) {
-      const auto cost = create_cost_function(graph, e, {family});
-      const Evaluation analytic = evaluate(*cost, blocks, manifolds);
-      const auto numeric_J = central_differences(*cost, blocks, manifolds);
-      for (std::size_t k = 0; k < blocks.size(); ++k) {
-        const double scale = std::max(1.0, analytic.jacobians[k].cwiseAbs().maxCoeff());
-        EXPECT_LT((analytic.jacobians[k] - numeric_J[k]).cwiseAbs().maxCoeff() / scale, 1e-7)
-            << datasets::to_string(edge.kind) << " edge " << e << " block " << k;
+  for (const testing::SimulatedGraph& sim : {rich_graph(4), rich_graph_3d(4)}) {
+    const Graph& graph = sim.graph;
+    // At the truth: the file's values lie on the odometry chain, where the odometry
+    // residuals vanish and so do some Jacobian entries, which a relative comparison with
+    // numeric noise cannot judge.
+    const datasets::Estimate& x = sim.truth;
+    ceres::NumericDiffOptions numeric;
+    for (std::size_t e = 0; e < graph.num_edges(); ++e) {
+      const datasets::Edge& edge = graph.edges()[e];
+      std::vector<const double*> blocks;
+      for (const datasets::NodeId id : edge.nodes) blocks.push_back(x[graph.index_of(id)].data());
+      const auto manifolds = manifolds_of(graph, edge);
+      for (const CostFamily family : {CostFamily::kAnalytic, CostFamily::kAutodiff}) {
+        const auto cost = create_cost_function(graph, e, {family});
+        const Evaluation analytic = evaluate(*cost, blocks, manifolds);
+        const auto numeric_J = central_differences(*cost, blocks, manifolds);
+        for (std::size_t k = 0; k < blocks.size(); ++k) {
+          const double scale = std::max(1.0, analytic.jacobians[k].cwiseAbs().maxCoeff());
+          EXPECT_LT((analytic.jacobians[k] - numeric_J[k]).cwiseAbs().maxCoeff() / scale, 1e-7)
+              << datasets::to_string(edge.kind) << " edge " << e << " block " << k;
+        }
+        // 2-D: the checker on the cost function itself, with the manifolds; 3-D: on its
+        // tangent form (TangentCost), probed at δ = 0.
+        ceres::GradientChecker::ProbeResults results;
+        if (graph.dimension() == 2) {
+          const ceres::GradientChecker checker(cost.get(), &manifolds, numeric);
+          EXPECT_TRUE(checker.Probe(blocks.data(), 1e-7, &results))
+              << to_string(family) << " " << datasets::to_string(edge.kind) << " edge " << e << "\n"
+              << results.error_log;
+        } else {
+          const TangentCost tangent(*cost, blocks, manifolds);
+          std::vector<std::vector<double>> zero;
+          std::vector<const double*> at;
+          for (const int size : tangent.parameter_block_sizes()) zero.emplace_back(size, 0.0);
+          for (const auto& z : zero) at.push_back(z.data());
+          const std::vector<const ceres::Manifold*> euclidean(at.size(), nullptr);
+          const ceres::GradientChecker checker(&tangent, &euclidean, numeric);
+          EXPECT_TRUE(checker.Probe(at.data(), 1e-7, &results))
+              << to_string(family) << " " << datasets::to_string(edge.kind) << " edge " << e << "\n"
+              << results.error_log;
+        }
       }
-      const ceres::GradientChecker checker(cost.get(), &manifolds, numeric);
-      ceres::GradientChecker::ProbeResults results;
-      EXPECT_TRUE(checker.Probe(blocks.data(), 1e-7, &results))
-          << to_string(family) << " " << datasets::to_string(edge.kind) << " edge " << e << "\n"
-          << results.error_log;
     }
   }
 }

@@ -57,6 +57,11 @@ std::vector<Case> cases() {
   landmarks.pose_prior = true;
   landmarks.rectangle = true;
   out.push_back({"poses and landmarks pinned by a prior", landmarks});
+  testing::Simulation three_d;
+  three_d.poses = 20;
+  three_d.loops = 6;
+  three_d.landmarks = 5;
+  out.push_back({"3-D poses and points, first pose held", three_d});
   return out;
 }
 
@@ -73,7 +78,9 @@ void expect_agreement(const MarginalCovariances& got, const std::vector<Eigen::M
 
 TEST(MarginalCovariances, EveryMethodMatchesTheDenseInverse) {
   for (const Case& c : cases()) {
-    const testing::SimulatedGraph sim = testing::simulate(c.simulation);
+    const bool three_d = std::string(c.name).find("3-D") != std::string::npos;
+    const testing::SimulatedGraph sim =
+        three_d ? testing::simulate3d(c.simulation) : testing::simulate(c.simulation);
     const BatchResult optimum = solve(sim.graph);
     ASSERT_TRUE(optimum.converged) << c.name << ": " << optimum.message;
     BatchProblem problem(sim.graph, optimum.estimate);

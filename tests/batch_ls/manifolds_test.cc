@@ -93,18 +93,19 @@ TEST(Pose3Manifold, PlusIsTheRightFullAnglePerturbation) {
 }
 
 TEST(Pose3Manifold, SmallAngleBranchesMatchTheClosedForm) {
-  // Either side of the 1e-8 switch the Taylor series and the closed form agree.
+  // geometry::so3_exp/so3_log switch to their Taylor series below |θ| = 1e-4: either side
+  // of it Plus and Minus agree with the closed form.
   const Pose3Manifold manifold;
   const double x[7] = {0, 0, 0, 0, 0, 0, 1};
-  for (const double a : {0.9e-8, 1.1e-8, 1e-6}) {
+  for (const double a : {0.9e-4, 1.1e-4, 1e-6, 1e-9}) {
     const double delta[6] = {0, 0, 0, a, 0, 0};
     double y[7];
     ASSERT_TRUE(manifold.Plus(x, delta, y));
-    EXPECT_NEAR(y[3], std::sin(a / 2), 1e-22);
+    EXPECT_NEAR(y[3], std::sin(a / 2), 1e-15 * a);
     EXPECT_NEAR(y[6], std::cos(a / 2), 1e-16);
     double back[6];
     ASSERT_TRUE(manifold.Minus(y, x, back));
-    EXPECT_NEAR(back[3], a, 1e-22);
+    EXPECT_NEAR(back[3], a, 1e-15 * a);
   }
 }
 

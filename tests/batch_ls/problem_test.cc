@@ -41,6 +41,41 @@ TEST(BatchProblem, TwiceCeresCostIsTheSharedChiSquare) {
   }
 }
 
+TEST(BatchProblem, TwiceCeresCostIsTheSharedChiSquareIn3d) {
+  testing::Simulation s;
+  s.landmarks = 8;
+  s.pose_prior = true;
+  s.noise = 0.2;
+  const testing::SimulatedGraph sim = testing::simulate3d(s);
+  for (const CostFamily family : {CostFamily::kAnalytic, CostFamily::kAutodiff}) {
+    ProblemOptions options;
+    options.cost.family = family;
+    BatchProblem problem(sim.graph, sim.truth, options);
+    const double chi2 = datasets::chi2(sim.graph, sim.truth);
+    ASSERT_GT(chi2, 1.0);
+    EXPECT_NEAR(2.0 * ceres_cost(problem), chi2, 1e-10 * chi2);
+  }
+}
+
+class WhiteningOnDataset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(WhiteningOnDataset, TwiceCeresCostIsTheSharedChiSquare) {
+  if (!testing::have_dataset(GetParam())) {
+    GTEST_SKIP() << GetParam() << " not in " << SMAP_DATA_DIR;
+  }
+  const Graph& graph = testing::dataset(GetParam());
+  BatchProblem problem(graph, graph.values());
+  const double chi2 = datasets::chi2(graph);
+  EXPECT_NEAR(2.0 * ceres_cost(problem), chi2, 1e-9 * chi2);
+}
+
+// manhattan.g2o carries full, correlated information matrices; M3500b.graph is TORO,
+// converted on read; sphere2500 is 3-D.
+INSTANTIATE_TEST_SUITE_P(SharedDatasets, WhiteningOnDataset,
+                         ::testing::Values("2d/manhattan.g2o", "2d/M3500b.graph", "2d/intel.g2o",
+                                           "landmark/victoria_park.g2o", "3d/sphere2500.g2o"),
+                         [](const auto& info) { return testing::test_name(info.param); });
+
 TEST(BatchProblem, OneBlockPerNodeOneResidualPerEdge) {
   testing::Simulation s;
   s.landmarks = 6;

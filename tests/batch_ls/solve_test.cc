@@ -11,6 +11,7 @@
 #include "datasets/objective.h"
 #include "geometry/angle.h"
 #include "geometry/point2.h"
+#include "geometry/pose3.h"
 #include "test_graphs.h"
 
 namespace smap::batch_ls {
@@ -124,6 +125,61 @@ TEST(Solve, WithoutLoopClosuresTheOptimumIsComposedOdometryAtZeroObjective) {
     EXPECT_TRUE(result.converged) << to_string(algorithm) << ": " << result.message;
     EXPECT_LT(result.final_chi2, 1e-12) << to_string(algorithm);
     EXPECT_LT(max_difference(sim.graph, result.estimate, odometry), 1e-7) << to_string(algorithm);
+  }
+}
+
+TEST(Solve, In3dWithoutLoopClosuresTheOptimumIsComposedOdometry) {
+  testing::Simulation s;
+  s.poses = 40;
+  s.loops = 0;
+  const testing::SimulatedGraph sim = testing::simulate3d(s);
+  // A start away from the chain: every pose but the first moved.
+  datasets::Estimate start = sim.truth;
+  for (std::size_t i = 1; i < start.size(); ++i) {
+    g::Pose3d x = g::from_vector(g::Vec7<double>(start[i]));
+    x.t += g::Vec3<double>(0.3, -0.2, 0.1);
+    x.q = x.q * g::so3_exp(g::Vec3<double>(0.2, 0.1, -0.3));
+    start[i] = g::to_vector(x);
+  }
+  BatchOptions options = tight();
+  options.initial_guess = InitialGuess::kGiven;
+  options.initial_estimate = start;
+  const BatchResult result = solve(sim.graph, options);
+  EXPECT_TRUE(result.converged) << result.message;
+  EXPECT_GT(result.initial_chi2, 1e3);
+  EXPECT_LT(result.final_chi2, 1e-12);
+  const datasets::Estimate odometry = odometry_guess(sim.graph);
+  for (std::size_t i = 0; i < sim.graph.num_nodes(); ++i) {
+    const g::Pose3d a = g::from_vector(g::Vec7<double>(result.estimate[i]));
+    const g::Pose3d b = g::from_vector(g::Vec7<double>(odometry[i]));
+    EXPECT_LT(g::minus(a, b).norm(), 1e-7) << "pose " << i;
+  }
+}
+
+TEST(Solve, In3dBothCostFamiliesReachTheSameOptimum) {
+  testing::Simulation s;
+  s.poses = 50;
+  s.loops = 20;
+  s.landmarks = 8;
+  const testing::SimulatedGraph sim = testing::simulate3d(s);
+  BatchOptions options = tight();
+  const BatchResult analytic = solve(sim.graph, options);
+  options.problem.cost.family = CostFamily::kAutodiff;
+  const BatchResult autodiff = solve(sim.graph, options);
+  ASSERT_TRUE(analytic.converged) << analytic.message;
+  ASSERT_TRUE(autodiff.converged) << autodiff.message;
+  EXPECT_LT(analytic.final_chi2, analytic.initial_chi2);
+  EXPECT_NEAR(autodiff.final_chi2, analytic.final_chi2, 1e-9 * analytic.final_chi2);
+  for (std::size_t i = 0; i < sim.graph.num_nodes(); ++i) {
+    const datasets::NodeValue& a = analytic.estimate[i];
+    const datasets::NodeValue& b = autodiff.estimate[i];
+    if (a.size() == 7) {
+      EXPECT_LT(
+          g::minus(g::from_vector(g::Vec7<double>(a)), g::from_vector(g::Vec7<double>(b))).norm(),
+          1e-8);
+    } else {
+      EXPECT_LT((a - b).norm(), 1e-8);
+    }
   }
 }
 

@@ -4,14 +4,20 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cctype>
 #include <cmath>
+#include <fstream>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "datasets/graph.h"
+#include "datasets/io.h"
 #include "geometry/point2.h"
+#include "geometry/point3.h"
 #include "geometry/pose2.h"
+#include "geometry/pose3.h"
 
 namespace smap::batch_ls::testing {
 
@@ -180,9 +186,149 @@ inline SimulatedGraph simulate(const Simulation& s) {
   return out;
 }
 
+/// The 3-D twin of simulate(): poses along a random 3-D walk, odometry and loop closures
+/// (EDGE_SE3:QUAT), landmarks seen within 4 m (pose→point3), optionally a pose prior and
+/// a prior on landmark 4; values by dead reckoning on the noisy odometry.
+inline SimulatedGraph simulate3d(const Simulation& s) {
+  namespace g = smap::geometry;
+  std::mt19937 rng(s.seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::uniform_real_distribution<double> turn(-0.6, 0.6);
+  const auto rotation = [&](double scale) {
+    return g::so3_exp(g::Vec3<double>(scale * turn(rng), scale * turn(rng), scale * turn(rng)));
+  };
+  const auto noisy = [&](const g::Pose3d& z) {
+    g::Pose3d out = z;
+    out.t += s.noise * g::Vec3<double>(noise(rng), noise(rng), noise(rng));
+    out.q =
+        z.q *
+        g::so3_exp(g::Vec3<double>(s.noise * g::Vec3<double>(noise(rng), noise(rng), noise(rng))));
+    return out;
+  };
+  SimulatedGraph out;
+  std::vector<g::Pose3d> truth(1);
+  truth[0].t = g::Vec3<double>(0.5, -0.25, 1.0);
+  truth[0].q = rotation(4.0);
+  for (int i = 1; i < s.poses; ++i) {
+    g::Pose3d step;
+    step.t = g::Vec3<double>(1.0, 0.1 * noise(rng), 0.1 * noise(rng));
+    step.q = rotation(1.0);
+    truth.push_back(g::compose(truth.back(), step));
+  }
+  std::size_t line = 1;
+  std::vector<g::Pose3d> dead_reckoning{truth[0]};
+  std::vector<datasets::Edge> edges;
+  const auto relative = [&](int i, int j) {
+    datasets::Edge e;
+    e.kind = datasets::EdgeKind::kRelativePose3;
+    e.nodes = {i, j};
+    const g::Pose3d z = noisy(g::tail_to_tail(truth[i], truth[j]));
+    e.z = g::to_vector(z);
+    e.information = random_information(6, s.sigma, s.correlated, rng);
+    edges.push_back(e);
+    return z;
+  };
+  for (int i = 1; i < s.poses; ++i) {
+    dead_reckoning.push_back(g::compose(dead_reckoning.back(), relative(i - 1, i)));
+  }
+  std::uniform_int_distribution<int> pick(0, s.poses - 1);
+  for (int k = 0; k < s.loops; ++k) {
+    const int i = pick(rng);
+    const int j = pick(rng);
+    if (std::abs(i - j) < 3) {
+      --k;
+      continue;
+    }
+    relative(i, j);
+  }
+  for (int i = 0; i < s.poses; ++i) {
+    datasets::Node n;
+    n.id = i;
+    n.kind = datasets::NodeKind::kPose3;
+    n.value = g::to_vector(dead_reckoning[i]);
+    n.line = line++;
+    out.graph.add_node(n);
+    out.truth.push_back(g::to_vector(truth[i]));
+  }
+  std::uniform_real_distribution<double> jitter(-2.0, 2.0);
+  std::vector<g::Point3d> points;
+  for (int l = 0; l < s.landmarks; ++l) {
+    const g::Pose3d& near = truth[static_cast<std::size_t>((l * 7) % s.poses)];
+    points.push_back(near.t + g::Point3d(jitter(rng), jitter(rng), jitter(rng)));
+    datasets::Node n;
+    n.id = 1000 + l;
+    n.kind = datasets::NodeKind::kPoint3;
+    n.value = points.back() + 0.3 * g::Point3d(noise(rng), noise(rng), noise(rng));
+    n.line = line++;
+    out.graph.add_node(n);
+    out.truth.push_back(points.back());
+  }
+  for (datasets::Edge& e : edges) {
+    e.line = line++;
+    out.graph.add_edge(e);
+  }
+  for (int l = 0; l < s.landmarks; ++l) {
+    int seen = 0;
+    for (int i = 0; i < s.poses; ++i) {
+      if ((truth[i].t - points[l]).norm() > 4.0 && !(seen == 0 && i == s.poses - 1)) continue;
+      datasets::Edge e;
+      e.kind = datasets::EdgeKind::kPosePoint3;
+      e.nodes = {i, 1000 + l};
+      e.z = g::transform_to(truth[i], points[l]) +
+            s.noise * g::Point3d(noise(rng), noise(rng), noise(rng));
+      e.information = random_information(3, s.sigma, s.correlated, rng);
+      e.line = line++;
+      out.graph.add_edge(e);
+      ++seen;
+    }
+  }
+  if (s.pose_prior) {
+    datasets::Edge e;
+    e.kind = datasets::EdgeKind::kPrior;
+    e.nodes = {0};
+    e.z = g::to_vector(noisy(truth[0]));
+    e.information = random_information(6, s.sigma, s.correlated, rng);
+    e.line = line++;
+    out.graph.add_edge(e);
+  }
+  if (s.landmarks > 4) {
+    datasets::Edge e;
+    e.kind = datasets::EdgeKind::kPrior;
+    e.nodes = {1000 + 4};
+    e.z = points[4] + s.noise * g::Point3d(noise(rng), noise(rng), noise(rng));
+    e.information = random_information(3, s.sigma, s.correlated, rng);
+    e.line = line++;
+    out.graph.add_edge(e);
+  }
+  return out;
+}
+
 /// Path of a shared dataset file (datasets/data/…).
 inline std::string dataset_path(const std::string& relative) {
   return std::string(SMAP_DATA_DIR) + "/" + relative;
+}
+
+/// Whether a shared dataset is present (tests skip with a message when it is not).
+inline bool have_dataset(const std::string& relative) {
+  return std::ifstream(dataset_path(relative)).good();
+}
+
+/// A test-name-safe form of a dataset path ("2d/intel.g2o" → "2d_intel_g2o").
+inline std::string test_name(std::string path) {
+  for (char& c : path) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return path;
+}
+
+/// A shared dataset, read once per test binary.
+inline const datasets::Graph& dataset(const std::string& relative) {
+  static std::map<std::string, datasets::Graph> cache;
+  auto it = cache.find(relative);
+  if (it == cache.end()) {
+    it = cache.emplace(relative, datasets::read_graph(dataset_path(relative))).first;
+  }
+  return it->second;
 }
 
 }  // namespace smap::batch_ls::testing
