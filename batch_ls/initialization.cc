@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <Eigen/SparseCholesky>
 #include <cmath>
+#include <deque>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -123,6 +124,48 @@ Eigen::Vector2d cross_term_shift(const Eigen::MatrixXd& W, double c) {
   return c * lu.solve(Eigen::Vector2d(W.block<2, 1>(0, 2)));
 }
 
+// Headings summed along a breadth-first spanning tree of the relative-pose edges, from the
+// `sources` (held poses) outwards, not wrapped: the fewest edges between any pose and a
+// source, hence the least accumulated heading noise, which is what unwrapping a measured
+// angle against the tree needs. Poses no source reaches start a tree of their own.
+std::vector<double> tree_headings(const Graph& graph, const Estimate& x,
+                                  const std::vector<bool>& sources) {
+  const std::size_t n = graph.num_nodes();
+  const auto incidence = graph.incidence();
+  std::vector<double> theta(n, 0.0);
+  std::vector<bool> reached(n, false);
+  std::deque<std::size_t> queue;
+  const auto grow = [&]() {
+    while (!queue.empty()) {
+      const std::size_t a = queue.front();
+      queue.pop_front();
+      for (const std::size_t e : incidence[a]) {
+        const Edge& edge = graph.edges()[e];
+        if (edge.kind != EdgeKind::kRelativePose2) continue;
+        const std::size_t i = graph.index_of(edge.nodes[0]);
+        const std::size_t j = graph.index_of(edge.nodes[1]);
+        const std::size_t b = i == a ? j : i;
+        if (reached[b]) continue;
+        reached[b] = true;
+        theta[b] = i == a ? theta[a] + edge.z(2) : theta[a] - edge.z(2);
+        queue.push_back(b);
+      }
+    }
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (reached[i] || graph.nodes()[i].kind != NodeKind::kPose2) continue;
+      if (pass == 0 && !sources[i]) continue;
+      reached[i] = true;
+      theta[i] = x[i](2);
+      queue.push_back(i);
+      if (pass == 1) grow();
+    }
+    grow();
+  }
+  return theta;
+}
+
 }  // namespace
 
 Estimate odometry_guess(const Graph& graph, const Estimate& seed) {
@@ -172,7 +215,7 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
   }
   const std::size_t n = graph.num_nodes();
   const Gauge gauge = choose_gauge(graph, true);
-  Estimate x = odometry_guess(graph, seed);  // the spanning tree that unwraps the angles
+  Estimate x = odometry_guess(graph, seed);
 
   std::vector<bool> held(n, false);
   for (const std::size_t i : gauge.anchors) held[i] = true;
@@ -218,7 +261,8 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     if (!position_ref) hold_position[*first_pose] = true;
   }
 
-  // (1) Headings.
+  // (1) Headings, each measured angle unwrapped against the breadth-first tree.
+  const std::vector<double> tree = tree_headings(graph, x, hold_heading);
   std::vector<int> heading_var(n, -1);
   int headings = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -234,13 +278,13 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     if (edge.kind == EdgeKind::kRelativePose2) {
       const std::size_t b = graph.index_of(edge.nodes[1]);
       const double z_phi = edge.z(2);
-      const double k = std::round((x[b](2) - x[a](2) - z_phi) / kTwoPi);
+      const double k = std::round((tree[b] - tree[a] - z_phi) / kTwoPi);
       add_linear_term(angles, heading_var[a], scalar(x[a](2)), heading_var[b], scalar(x[b](2)),
                       false, one, scalar(z_phi + kTwoPi * k),
                       scalar(heading_weight(weight_of(edge))));
     } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2) {
       const double z_phi = edge.z(2);
-      const double k = std::round((x[a](2) - z_phi) / kTwoPi);
+      const double k = std::round((tree[a] - z_phi) / kTwoPi);
       add_linear_term(angles, -1, {}, heading_var[a], {}, true, one, scalar(z_phi + kTwoPi * k),
                       scalar(heading_weight(weight_of(edge))));
     }

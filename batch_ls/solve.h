@@ -60,7 +60,7 @@ struct BatchOptions {
   SparseLibrary sparse_library = SparseLibrary::kSuiteSparse;
   int num_threads = 2;
   /// Iteration cap; hitting it is reported (converged = false), never silent.
-  int max_iterations = 200;
+  int max_iterations = 1000;
   double max_seconds = 1e9;
   /// Ceres' convergence tests: |Δcost|/cost < function_tolerance,
   /// ‖x − Π(x − ∇)‖∞ < gradient_tolerance, ‖Δx‖ < parameter_tolerance·(‖x‖ + tol).

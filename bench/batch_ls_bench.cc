@@ -11,6 +11,9 @@
 // Datasets: --smap_datasets=small (default: a short run), 2d, 3d, all, or a comma list of
 // paths under datasets/data (e.g. 2d/intel_943.g2o,2d/M3500b.graph).
 #include <benchmark/benchmark.h>
+#include <ceres/crs_matrix.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -21,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -176,79 +180,177 @@ std::string general(double v) {
   return buffer;
 }
 
-struct Run {
-  bl::BatchResult result;
-  double peak_mib = 0;
+// One measurement, run in a child process of its own so that its peak resident set is its
+// own: a process that had solved before keeps the freed heap and would hide the growth.
+struct Measured {
+  std::map<std::string, double> numbers;
+  std::string text;   ///< e.g. the convergence outcome
+  std::string error;  ///< non-empty when the child failed
+  double operator[](const std::string& key) const {
+    const auto it = numbers.find(key);
+    return it == numbers.end() ? NAN : it->second;
+  }
 };
 
-Run timed_solve(const ds::Graph& graph, const bl::BatchOptions& options) {
-  Run run;
-  const std::size_t baseline = smap::compare::current_rss_bytes();
-  smap::compare::reset_peak_rss();
-  run.result = bl::solve(graph, options);
-  const std::size_t peak = smap::compare::peak_rss_bytes();
-  run.peak_mib = mib(peak > baseline ? peak - baseline : 0);
-  return run;
+template <typename Work>
+Measured in_child(const Work& work) {
+  int fd[2];
+  if (pipe(fd) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    close(fd[0]);
+    std::string out;
+    try {
+      Measured m;
+      work(m);
+      char line[128];
+      for (const auto& [key, value] : m.numbers) {
+        std::snprintf(line, sizeof line, "%s %.17g\n", key.c_str(), value);
+        out += line;
+      }
+      out += "text " + m.text + "\n";
+    } catch (const std::exception& e) {
+      out = std::string("error ") + e.what() + "\n";
+    }
+    std::size_t done = 0;
+    while (done < out.size()) {
+      const ssize_t n = write(fd[1], out.data() + done, out.size() - done);
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    _exit(0);
+  }
+  close(fd[1]);
+  std::string text;
+  char buffer[4096];
+  for (ssize_t n; (n = read(fd[0], buffer, sizeof buffer)) > 0;)
+    text.append(buffer, static_cast<std::size_t>(n));
+  close(fd[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  Measured m;
+  std::stringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const std::size_t space = line.find(' ');
+    const std::string key = line.substr(0, space);
+    const std::string value = space == std::string::npos ? "" : line.substr(space + 1);
+    if (key == "text") {
+      m.text = value;
+    } else if (key == "error") {
+      m.error = value;
+    } else if (!key.empty()) {
+      m.numbers[key] = std::strtod(value.c_str(), nullptr);
+    }
+  }
+  if (text.empty())
+    m.error = "the measurement process died (status " + std::to_string(status) + ")";
+  return m;
 }
 
-std::string outcome(const bl::BatchResult& r) {
-  return r.converged ? "yes" : "no (" + r.termination + ")";
+ds::Graph read(const std::string& name) {
+  ds::ReadOptions options;
+  options.repair_information = name.find("cubicle") != std::string::npos;
+  return ds::read_graph(data_path(name), options);
+}
+
+Measured measure_solve(const std::string& name, const bl::BatchOptions& options) {
+  return in_child([&](Measured& m) {
+    const ds::Graph graph = read(name);
+    const std::size_t baseline = smap::compare::current_rss_bytes();
+    smap::compare::reset_peak_rss();
+    const bl::BatchResult r = bl::solve(graph, options);
+    const std::size_t peak = smap::compare::peak_rss_bytes();
+    m.numbers["nodes"] = static_cast<double>(graph.num_nodes());
+    m.numbers["edges"] = static_cast<double>(graph.num_edges());
+    m.numbers["dimension"] = graph.dimension();
+    m.numbers["initial_chi2"] = r.initial_chi2;
+    m.numbers["final_chi2"] = r.final_chi2;
+    m.numbers["iterations"] = r.iterations;
+    m.numbers["converged"] = r.converged ? 1 : 0;
+    m.numbers["gradient"] = r.gradient_max_norm;
+    m.numbers["seconds"] = r.seconds;
+    m.numbers["eval_seconds"] = r.residual_jacobian_seconds;
+    m.numbers["init_seconds"] = r.initialization_seconds;
+    m.numbers["peak_mib"] = mib(peak > baseline ? peak - baseline : 0);
+    m.text = r.converged ? "yes" : "no (" + r.termination + ")";
+  });
+}
+
+std::string cell(const Measured& m, const std::string& key, int digits = -1) {
+  if (!m.error.empty()) return "failed: " + m.error;
+  return digits < 0 ? general(m[key]) : fixed(m[key], digits);
 }
 
 void write_tables(std::ostream& out, const std::vector<std::string>& names) {
-  out << "### Solve from the file's initial values (LM, SPARSE_NORMAL_CHOLESKY, 2 threads)\n\n"
+  out << "### Solve from the file's initial values (LM, SPARSE_NORMAL_CHOLESKY, 2 threads, "
+         "cap 1000 iterations)\n\n"
       << "chi² = Σ rᵀΩr (g2o's convention; Ceres' cost × 2). Times in seconds (Ceres' total); "
          "eval = residual + Jacobian evaluation time from Ceres' summary; peak = growth of "
-         "the resident set during the solve.\n\n"
+         "the resident set during the solve (each run in a fresh process); plain = 2-D poses "
+         "as plain blocks instead of Pose2Manifold.\n\n"
       << "| dataset | nodes | edges | initial chi² | final chi² | iterations | converged | "
-         "‖g‖∞ | time analytic | time autodiff | eval analytic | eval autodiff | eval ratio "
-         "(autodiff/analytic) | time Eigen sparse | peak MiB |\n"
-      << "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+         "‖g‖∞ | time analytic | time autodiff | eval analytic | eval autodiff | eval "
+         "autodiff/analytic | time Eigen sparse | time plain | peak MiB SuiteSparse | peak "
+         "MiB Eigen |\n"
+      << "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const std::string& name : names) {
-    const ds::Graph& graph = graph_of(name);
-    const Run analytic =
-        timed_solve(graph, options_for(bl::CostFamily::kAnalytic, bl::SparseLibrary::kSuiteSparse));
-    const Run autodiff =
-        timed_solve(graph, options_for(bl::CostFamily::kAutodiff, bl::SparseLibrary::kSuiteSparse));
-    const Run eigen =
-        timed_solve(graph, options_for(bl::CostFamily::kAnalytic, bl::SparseLibrary::kEigen));
-    const bl::BatchResult& a = analytic.result;
-    out << "| " << name << " | " << graph.num_nodes() << " | " << graph.num_edges() << " | "
-        << general(a.initial_chi2) << " | " << general(a.final_chi2) << " | " << a.iterations
-        << " | " << outcome(a) << " | " << general(a.gradient_max_norm) << " | "
-        << fixed(a.seconds, 3) << " | " << fixed(autodiff.result.seconds, 3) << " | "
-        << fixed(a.residual_jacobian_seconds, 3) << " | "
-        << fixed(autodiff.result.residual_jacobian_seconds, 3) << " | "
-        << fixed(autodiff.result.residual_jacobian_seconds / a.residual_jacobian_seconds, 2)
-        << " | " << fixed(eigen.result.seconds, 3) << " | " << fixed(analytic.peak_mib, 1) << " |\n"
+    bl::BatchOptions options =
+        options_for(bl::CostFamily::kAnalytic, bl::SparseLibrary::kSuiteSparse);
+    const Measured a = measure_solve(name, options);
+    const Measured autodiff = measure_solve(
+        name, options_for(bl::CostFamily::kAutodiff, bl::SparseLibrary::kSuiteSparse));
+    const Measured eigen =
+        measure_solve(name, options_for(bl::CostFamily::kAnalytic, bl::SparseLibrary::kEigen));
+    std::string plain_time = "n/a";
+    if (a["dimension"] == 2) {
+      options.problem.pose2_manifold = false;
+      plain_time = cell(measure_solve(name, options), "seconds", 3);
+    }
+    if (!a.error.empty()) {
+      out << "| " << name << " | failed: " << a.error << " |\n" << std::flush;
+      continue;
+    }
+    out << "| " << name << " | " << a["nodes"] << " | " << a["edges"] << " | "
+        << general(a["initial_chi2"]) << " | " << general(a["final_chi2"]) << " | "
+        << a["iterations"] << " | " << a.text << " | " << general(a["gradient"]) << " | "
+        << fixed(a["seconds"], 3) << " | " << cell(autodiff, "seconds", 3) << " | "
+        << fixed(a["eval_seconds"], 3) << " | " << cell(autodiff, "eval_seconds", 3) << " | "
+        << fixed(autodiff["eval_seconds"] / a["eval_seconds"], 2) << " | "
+        << cell(eigen, "seconds", 3) << " | " << plain_time << " | " << fixed(a["peak_mib"], 1)
+        << " | " << cell(eigen, "peak_mib", 1) << " |\n"
         << std::flush;
   }
 
-  out << "\n### Which start reaches the lowest chi² (analytic, LM, cap 200 iterations)\n\n"
-      << "| dataset | file: final chi² (iters) | odometry: final chi² (iters) | "
-         "rotation-first: final chi² (iters) | best |\n"
+  out << "\n### Which start reaches the lowest chi² (analytic, LM, cap 1000 iterations)\n\n"
+      << "final chi² (iterations; * = stopped at the cap); the start's own time in seconds "
+         "(odometry, rotation-first) is included in the solve time.\n\n"
+      << "| dataset | file | odometry | rotation-first | best |\n"
       << "|---|---:|---:|---:|---|\n";
+  std::map<std::string, bl::InitialGuess> best_start;
   for (const std::string& name : names) {
-    const ds::Graph& graph = graph_of(name);
     std::string row = "| " + name;
     double best = INFINITY;
     std::string best_name;
     for (const bl::InitialGuess start :
          {bl::InitialGuess::kFile, bl::InitialGuess::kOdometry, bl::InitialGuess::kRotationFirst}) {
-      if (start == bl::InitialGuess::kRotationFirst && graph.dimension() != 2) {
-        row += " | n/a (3-D)";
-        continue;
-      }
       bl::BatchOptions options =
           options_for(bl::CostFamily::kAnalytic, bl::SparseLibrary::kSuiteSparse);
       options.initial_guess = start;
-      const bl::BatchResult r = bl::solve(graph, options);
-      row += " | " + general(r.final_chi2) + " (" + std::to_string(r.iterations) +
-             (r.converged ? "" : ", not converged") + ")";
-      if (r.final_chi2 < best * (1 - 1e-9)) {
-        best = r.final_chi2;
+      const Measured r = measure_solve(name, options);
+      if (!r.error.empty()) {
+        row += " | " + r.error;
+        continue;
+      }
+      row += " | " + general(r["final_chi2"]) + " (" + general(r["iterations"]) +
+             (r["converged"] == 1 ? "" : "*") + ", " + fixed(r["seconds"], 2) + " s)";
+      const double chi2 = r["final_chi2"];
+      if (chi2 < best * (1 - 1e-6)) {
+        best = chi2;
         best_name = bl::to_string(start);
-      } else if (std::abs(r.final_chi2 - best) <= 1e-9 * best) {
+        best_start[name] = start;
+      } else if (std::abs(chi2 - best) <= 1e-6 * best) {
         best_name += " = " + std::string(bl::to_string(start));
       }
     }
@@ -256,38 +358,57 @@ void write_tables(std::ostream& out, const std::vector<std::string>& names) {
   }
 
   out << "\n### Marginal covariances of every node at the optimum\n\n"
-      << "Seconds, including the Jacobian evaluation; CHOLMOD: factor JᵀJ once, then the "
-         "selected inverse (Takahashi) on the factor's pattern.\n\n"
-      << "| dataset | nodes | nnz(L) | CHOLMOD factor | CHOLMOD selected inverse | CHOLMOD "
-         "total | ceres::Covariance (SPARSE_QR) | max |Δ| / max |Σ| |\n"
-      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+      << "At the optimum from the best start above. Seconds; CHOLMOD: J evaluated, JᵀJ "
+         "factored once, then the selected inverse (Takahashi) on the factor's pattern; "
+         "ceres::Covariance: SPARSE_QR on SuiteSparse. Δ = max |Σ_cholmod − Σ_ceres| over all "
+         "blocks relative to max |Σ|.\n\n"
+      << "| dataset | nodes | nnz(L) | CHOLMOD J | CHOLMOD factor | CHOLMOD selected inverse | "
+         "CHOLMOD total | ceres::Covariance | Δ |\n"
+      << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const std::string& name : names) {
-    const ds::Graph& graph = graph_of(name);
-    const bl::BatchResult& optimum = optimum_of(name);
-    bl::BatchProblem problem(graph, optimum.estimate);
-    bl::CovarianceOptions options;
-    options.strategy = bl::InverseStrategy::kSelectedInverse;
-    const bl::MarginalCovariances cholmod = bl::marginal_covariances(problem, options);
-    options.method = bl::CovarianceMethod::kCeres;
-    std::string ceres_time = "failed";
-    std::string difference = "–";
-    try {
-      const bl::MarginalCovariances ceres = bl::marginal_covariances(problem, options);
-      ceres_time = fixed(ceres.seconds, 3);
-      double diff = 0;
-      double scale = 0;
-      for (std::size_t k = 0; k < cholmod.blocks.size(); ++k) {
-        diff = std::max(diff, (cholmod.blocks[k] - ceres.blocks[k]).cwiseAbs().maxCoeff());
-        scale = std::max(scale, cholmod.blocks[k].cwiseAbs().maxCoeff());
+    const auto start = best_start.find(name);
+    const bl::InitialGuess guess =
+        start == best_start.end() ? bl::InitialGuess::kFile : start->second;
+    const Measured m = in_child([&](Measured& m) {
+      const ds::Graph graph = read(name);
+      bl::BatchOptions options =
+          options_for(bl::CostFamily::kAnalytic, bl::SparseLibrary::kSuiteSparse);
+      options.initial_guess = guess;
+      const bl::BatchResult optimum = bl::solve(graph, options);
+      bl::BatchProblem problem(graph, optimum.estimate);
+      bl::CovarianceOptions covariance;
+      covariance.strategy = bl::InverseStrategy::kSelectedInverse;
+      const bl::MarginalCovariances cholmod = bl::marginal_covariances(problem, covariance);
+      m.numbers["nodes"] = static_cast<double>(cholmod.nodes.size());
+      m.numbers["nnz"] = static_cast<double>(cholmod.factor_nonzeros);
+      m.numbers["jacobian"] = cholmod.jacobian_seconds;
+      m.numbers["factor"] = cholmod.factor_seconds;
+      m.numbers["inverse"] = cholmod.inverse_seconds;
+      m.numbers["total"] = cholmod.seconds;
+      covariance.method = bl::CovarianceMethod::kCeres;
+      try {
+        const bl::MarginalCovariances ceres = bl::marginal_covariances(problem, covariance);
+        double diff = 0;
+        double scale = 0;
+        for (std::size_t k = 0; k < cholmod.blocks.size(); ++k) {
+          diff = std::max(diff, (cholmod.blocks[k] - ceres.blocks[k]).cwiseAbs().maxCoeff());
+          scale = std::max(scale, cholmod.blocks[k].cwiseAbs().maxCoeff());
+        }
+        m.numbers["ceres"] = ceres.seconds;
+        m.numbers["difference"] = diff / scale;
+      } catch (const std::exception& e) {
+        m.text = std::string("failed: ") + e.what();
       }
-      difference = general(diff / scale);
-    } catch (const std::exception& e) {
-      ceres_time = std::string("failed: ") + e.what();
+    });
+    if (!m.error.empty()) {
+      out << "| " << name << " | failed: " << m.error << " |\n" << std::flush;
+      continue;
     }
-    out << "| " << name << " | " << cholmod.nodes.size() << " | " << cholmod.factor_nonzeros
-        << " | " << fixed(cholmod.factor_seconds, 3) << " | " << fixed(cholmod.inverse_seconds, 3)
-        << " | " << fixed(cholmod.seconds, 3) << " | " << ceres_time << " | " << difference
-        << " |\n"
+    out << "| " << name << " | " << m["nodes"] << " | " << general(m["nnz"]) << " | "
+        << fixed(m["jacobian"], 3) << " | " << fixed(m["factor"], 3) << " | "
+        << fixed(m["inverse"], 3) << " | " << fixed(m["total"], 3) << " | "
+        << (m.text.empty() ? fixed(m["ceres"], 3) : m.text) << " | "
+        << (m.text.empty() ? general(m["difference"]) : "–") << " |\n"
         << std::flush;
   }
 }

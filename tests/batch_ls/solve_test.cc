@@ -326,5 +326,68 @@ TEST(Solve, ExactRectangleIsEnforcedByItsPenalty) {
   EXPECT_LT(exact.max_exact_violation, 1e-3 * loose_violation);
 }
 
+// From the file's own values, on shared datasets whose start is good enough: Ceres
+// reports convergence and the gradient at the end is small against the start's.
+class SolveOnDataset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SolveOnDataset, ConvergesFromTheFileValues) {
+  if (!testing::have_dataset(GetParam())) GTEST_SKIP() << GetParam() << " not in " << SMAP_DATA_DIR;
+  const Graph& graph = testing::dataset(GetParam());
+  const BatchResult r = solve(graph);
+  EXPECT_TRUE(r.converged) << r.message;
+  EXPECT_LT(r.final_chi2, r.initial_chi2);
+  ASSERT_FALSE(r.trace.empty());
+  EXPECT_LT(r.gradient_max_norm, 1e-3 * r.trace.front().gradient_max_norm) << r.message;
+  EXPECT_NEAR(r.final_chi2, datasets::chi2(graph, r.estimate), 1e-12 * r.final_chi2);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedDatasets, SolveOnDataset,
+                         ::testing::Values("2d/intel_943.g2o", "2d/FR079_P_toro.graph",
+                                           "2d/input_M3500_g2o.g2o", "2d/killian.g2o",
+                                           "3d/smallGrid3D.g2o", "3d/sphere2500.g2o"),
+                         [](const auto& info) { return testing::test_name(info.param); });
+
+TEST(Solve, TheSameGraphInItsG2oAndToroEncodingsReachesTheSameOptimum) {
+  // input_M3500b_g2o.g2o and M3500b.graph carry the same numbers; the TORO information
+  // is converted on read to the g2o error's (docs/ARCHITECTURE.md).
+  for (const char* name : {"2d/input_M3500b_g2o.g2o", "2d/M3500b.graph"}) {
+    if (!testing::have_dataset(name)) GTEST_SKIP() << name << " not in " << SMAP_DATA_DIR;
+  }
+  const Graph& g2o = testing::dataset("2d/input_M3500b_g2o.g2o");
+  const Graph& toro = testing::dataset("2d/M3500b.graph");
+  ASSERT_EQ(g2o.num_nodes(), toro.num_nodes());
+  EXPECT_NEAR(datasets::chi2(g2o), datasets::chi2(toro), 1e-9 * datasets::chi2(g2o));
+  BatchOptions options;
+  options.initial_guess = InitialGuess::kRotationFirst;
+  const BatchResult a = solve(g2o, options);
+  const BatchResult b = solve(toro, options);
+  ASSERT_TRUE(a.converged) << a.message;
+  ASSERT_TRUE(b.converged) << b.message;
+  EXPECT_NEAR(a.final_chi2, b.final_chi2, 1e-8 * a.final_chi2);
+  EXPECT_LT(max_difference(g2o, a.estimate, b.estimate), 1e-5);
+}
+
+TEST(Solve, RotationFirstEscapesTheLocalMinimumOfTheFileStartOnMitb) {
+  // MITb's stored values are far from the optimum (initial chi² ~4e9): from them LM needs
+  // hundreds of iterations (more than a 200 cap) and ends in a far worse local minimum;
+  // from the rotation-first start it converges in a few dozen.
+  const char* name = "2d/input_MITb_g2o.g2o";
+  if (!testing::have_dataset(name)) GTEST_SKIP() << name << " not in " << SMAP_DATA_DIR;
+  const Graph& graph = testing::dataset(name);
+  BatchOptions options;
+  options.max_iterations = 200;
+  const BatchResult capped = solve(graph, options);
+  EXPECT_FALSE(capped.converged);
+  EXPECT_EQ(capped.termination, "NO_CONVERGENCE");
+  options.max_iterations = 1000;
+  const BatchResult file = solve(graph, options);
+  options.initial_guess = InitialGuess::kRotationFirst;
+  const BatchResult rotation_first = solve(graph, options);
+  EXPECT_TRUE(file.converged) << file.message;
+  EXPECT_TRUE(rotation_first.converged) << rotation_first.message;
+  EXPECT_LT(10 * rotation_first.final_chi2, file.final_chi2);
+  EXPECT_LT(rotation_first.iterations, 100);
+}
+
 }  // namespace
 }  // namespace smap::batch_ls
