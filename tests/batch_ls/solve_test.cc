@@ -11,6 +11,7 @@
 #include "datasets/objective.h"
 #include "geometry/angle.h"
 #include "geometry/point2.h"
+#include "geometry/pose3.h"
 #include "test_graphs.h"
 
 namespace smap::batch_ls {
@@ -124,6 +125,61 @@ TEST(Solve, WithoutLoopClosuresTheOptimumIsComposedOdometryAtZeroObjective) {
     EXPECT_TRUE(result.converged) << to_string(algorithm) << ": " << result.message;
     EXPECT_LT(result.final_chi2, 1e-12) << to_string(algorithm);
     EXPECT_LT(max_difference(sim.graph, result.estimate, odometry), 1e-7) << to_string(algorithm);
+  }
+}
+
+TEST(Solve, In3dWithoutLoopClosuresTheOptimumIsComposedOdometry) {
+  testing::Simulation s;
+  s.poses = 40;
+  s.loops = 0;
+  const testing::SimulatedGraph sim = testing::simulate3d(s);
+  // A start away from the chain: every pose but the first moved.
+  datasets::Estimate start = sim.truth;
+  for (std::size_t i = 1; i < start.size(); ++i) {
+    g::Pose3d x = g::from_vector(g::Vec7<double>(start[i]));
+    x.t += g::Vec3<double>(0.3, -0.2, 0.1);
+    x.q = x.q * g::so3_exp(g::Vec3<double>(0.2, 0.1, -0.3));
+    start[i] = g::to_vector(x);
+  }
+  BatchOptions options = tight();
+  options.initial_guess = InitialGuess::kGiven;
+  options.initial_estimate = start;
+  const BatchResult result = solve(sim.graph, options);
+  EXPECT_TRUE(result.converged) << result.message;
+  EXPECT_GT(result.initial_chi2, 1e3);
+  EXPECT_LT(result.final_chi2, 1e-12);
+  const datasets::Estimate odometry = odometry_guess(sim.graph);
+  for (std::size_t i = 0; i < sim.graph.num_nodes(); ++i) {
+    const g::Pose3d a = g::from_vector(g::Vec7<double>(result.estimate[i]));
+    const g::Pose3d b = g::from_vector(g::Vec7<double>(odometry[i]));
+    EXPECT_LT(g::minus(a, b).norm(), 1e-7) << "pose " << i;
+  }
+}
+
+TEST(Solve, In3dBothCostFamiliesReachTheSameOptimum) {
+  testing::Simulation s;
+  s.poses = 50;
+  s.loops = 20;
+  s.landmarks = 8;
+  const testing::SimulatedGraph sim = testing::simulate3d(s);
+  BatchOptions options = tight();
+  const BatchResult analytic = solve(sim.graph, options);
+  options.problem.cost.family = CostFamily::kAutodiff;
+  const BatchResult autodiff = solve(sim.graph, options);
+  ASSERT_TRUE(analytic.converged) << analytic.message;
+  ASSERT_TRUE(autodiff.converged) << autodiff.message;
+  EXPECT_LT(analytic.final_chi2, analytic.initial_chi2);
+  EXPECT_NEAR(autodiff.final_chi2, analytic.final_chi2, 1e-9 * analytic.final_chi2);
+  for (std::size_t i = 0; i < sim.graph.num_nodes(); ++i) {
+    const datasets::NodeValue& a = analytic.estimate[i];
+    const datasets::NodeValue& b = autodiff.estimate[i];
+    if (a.size() == 7) {
+      EXPECT_LT(
+          g::minus(g::from_vector(g::Vec7<double>(a)), g::from_vector(g::Vec7<double>(b))).norm(),
+          1e-8);
+    } else {
+      EXPECT_LT((a - b).norm(), 1e-8);
+    }
   }
 }
 
@@ -268,6 +324,69 @@ TEST(Solve, ExactRectangleIsEnforcedByItsPenalty) {
   EXPECT_GT(loose_violation, 1e-4);
   EXPECT_LT(exact.max_exact_violation, 1e-6);
   EXPECT_LT(exact.max_exact_violation, 1e-3 * loose_violation);
+}
+
+// From the file's own values, on shared datasets whose start is good enough: Ceres
+// reports convergence and the gradient at the end is small against the start's.
+class SolveOnDataset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SolveOnDataset, ConvergesFromTheFileValues) {
+  if (!testing::have_dataset(GetParam())) GTEST_SKIP() << GetParam() << " not in " << SMAP_DATA_DIR;
+  const Graph& graph = testing::dataset(GetParam());
+  const BatchResult r = solve(graph);
+  EXPECT_TRUE(r.converged) << r.message;
+  EXPECT_LT(r.final_chi2, r.initial_chi2);
+  ASSERT_FALSE(r.trace.empty());
+  EXPECT_LT(r.gradient_max_norm, 1e-3 * r.trace.front().gradient_max_norm) << r.message;
+  EXPECT_NEAR(r.final_chi2, datasets::chi2(graph, r.estimate), 1e-12 * r.final_chi2);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedDatasets, SolveOnDataset,
+                         ::testing::Values("2d/intel_943.g2o", "2d/FR079_P_toro.graph",
+                                           "2d/input_M3500_g2o.g2o", "2d/killian.g2o",
+                                           "3d/smallGrid3D.g2o", "3d/sphere2500.g2o"),
+                         [](const auto& info) { return testing::test_name(info.param); });
+
+TEST(Solve, TheSameGraphInItsG2oAndToroEncodingsReachesTheSameOptimum) {
+  // input_M3500b_g2o.g2o and M3500b.graph carry the same numbers; the TORO information
+  // is converted on read to the g2o error's (docs/ARCHITECTURE.md).
+  for (const char* name : {"2d/input_M3500b_g2o.g2o", "2d/M3500b.graph"}) {
+    if (!testing::have_dataset(name)) GTEST_SKIP() << name << " not in " << SMAP_DATA_DIR;
+  }
+  const Graph& g2o = testing::dataset("2d/input_M3500b_g2o.g2o");
+  const Graph& toro = testing::dataset("2d/M3500b.graph");
+  ASSERT_EQ(g2o.num_nodes(), toro.num_nodes());
+  EXPECT_NEAR(datasets::chi2(g2o), datasets::chi2(toro), 1e-9 * datasets::chi2(g2o));
+  BatchOptions options;
+  options.initial_guess = InitialGuess::kRotationFirst;
+  const BatchResult a = solve(g2o, options);
+  const BatchResult b = solve(toro, options);
+  ASSERT_TRUE(a.converged) << a.message;
+  ASSERT_TRUE(b.converged) << b.message;
+  EXPECT_NEAR(a.final_chi2, b.final_chi2, 1e-8 * a.final_chi2);
+  EXPECT_LT(max_difference(g2o, a.estimate, b.estimate), 1e-5);
+}
+
+TEST(Solve, RotationFirstEscapesTheLocalMinimumOfTheFileStartOnMitb) {
+  // MITb's stored values are far from the optimum (initial chi² ~4e9): from them LM needs
+  // hundreds of iterations (more than a 200 cap) and ends in a far worse local minimum;
+  // from the rotation-first start it converges in a few dozen.
+  const char* name = "2d/input_MITb_g2o.g2o";
+  if (!testing::have_dataset(name)) GTEST_SKIP() << name << " not in " << SMAP_DATA_DIR;
+  const Graph& graph = testing::dataset(name);
+  BatchOptions options;
+  options.max_iterations = 200;
+  const BatchResult capped = solve(graph, options);
+  EXPECT_FALSE(capped.converged);
+  EXPECT_EQ(capped.termination, "NO_CONVERGENCE");
+  options.max_iterations = 1000;
+  const BatchResult file = solve(graph, options);
+  options.initial_guess = InitialGuess::kRotationFirst;
+  const BatchResult rotation_first = solve(graph, options);
+  EXPECT_TRUE(file.converged) << file.message;
+  EXPECT_TRUE(rotation_first.converged) << rotation_first.message;
+  EXPECT_LT(10 * rotation_first.final_chi2, file.final_chi2);
+  EXPECT_LT(rotation_first.iterations, 100);
 }
 
 }  // namespace
