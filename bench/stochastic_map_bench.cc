@@ -174,7 +174,8 @@ class Collector : public benchmark::ConsoleReporter {
  public:
   struct Point {
     double n;
-    double seconds;
+    double seconds;      // real time per iteration
+    double cpu_seconds;  // CPU time per iteration
   };
   std::map<std::string, std::vector<Point>> points;
 
@@ -184,19 +185,19 @@ class Collector : public benchmark::ConsoleReporter {
       if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
       const auto it = r.counters.find("n");
       if (it == r.counters.end()) continue;
-      const double seconds =
-          r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
-      points[r.run_name.function_name].push_back({it->second.value, seconds});
+      const double unit = benchmark::GetTimeUnitMultiplier(r.time_unit);
+      points[r.run_name.function_name].push_back(
+          {it->second.value, r.GetAdjustedRealTime() / unit, r.GetAdjustedCPUTime() / unit});
     }
   }
 };
 
-double slope(const std::vector<Collector::Point>& p) {
+double slope(const std::vector<Collector::Point>& p, bool cpu) {
   // Least squares of log t = a + s log n.
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (const auto& q : p) {
     const double x = std::log(q.n);
-    const double y = std::log(q.seconds);
+    const double y = std::log(cpu ? q.cpu_seconds : q.seconds);
     sx += x;
     sy += y;
     sxx += x * x;
@@ -211,14 +212,16 @@ void summary(const Collector& c) {
     return kv.first.rfind("BM_Dataset", 0) != 0 && kv.second.size() >= 2;
   });
   if (!any) return;
-  std::printf("\nlog-log slopes of time against n (least squares over n = 100 .. 10000):\n");
+  std::printf(
+      "\nlog-log slopes of time against n (least squares over n = 100 .. 10000), real time "
+      "[CPU time]:\n");
   for (const auto& [name, p] : c.points) {
     if (name.rfind("BM_Dataset", 0) == 0 || p.size() < 2) continue;
-    std::printf("  %-16s %.2f   (local:", name.c_str(), slope(p));
+    std::printf("  %-16s %.2f [%.2f]   local:", name.c_str(), slope(p, false), slope(p, true));
     for (std::size_t i = 1; i < p.size(); ++i) {
-      std::printf(" %.2f", slope({p[i - 1], p[i]}));
+      std::printf(" %.2f", slope({p[i - 1], p[i]}, false));
     }
-    std::printf(")\n");
+    std::printf("\n");
   }
   const auto update = c.points.find("BM_CaseII");
   const auto copy = c.points.find("BM_StreamCopy");
@@ -229,8 +232,11 @@ void summary(const Collector& c) {
     for (const auto& u : update->second) {
       for (const auto& v : copy->second) {
         if (u.n == v.n && u.n >= 3000) {
-          std::printf("  n = %5.0f: update %.2f ms, copy %.2f ms, ratio %.2f\n", u.n,
-                      1e3 * u.seconds, 1e3 * v.seconds, v.seconds / u.seconds);
+          std::printf(
+              "  n = %5.0f: update %.2f ms, copy %.2f ms, ratio %.2f (CPU time: %.2f / %.2f ms, "
+              "ratio %.2f)\n",
+              u.n, 1e3 * u.seconds, 1e3 * v.seconds, v.seconds / u.seconds, 1e3 * u.cpu_seconds,
+              1e3 * v.cpu_seconds, v.cpu_seconds / u.cpu_seconds);
         }
       }
     }

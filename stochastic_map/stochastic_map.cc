@@ -39,6 +39,9 @@ void check_covariance(const Matrix& M, Eigen::Index d, const std::string& what) 
   if (!(M - M.transpose()).isZero(1e-9 * scale)) {
     throw std::invalid_argument(what + " is not symmetric");
   }
+  // Positive definite (the usual case) is settled by a Cholesky factorisation; only a
+  // matrix that fails it needs its eigenvalues (semi-definite, e.g. C(v) = 0, passes).
+  if (Eigen::LLT<Matrix>(M).info() == Eigen::Success) return;
   const Eigen::SelfAdjointEigenSolver<Matrix> eig(0.5 * (M + M.transpose()),
                                                   Eigen::EigenvaluesOnly);
   if (eig.eigenvalues().minCoeff() < -1e-12 * scale) {
@@ -106,7 +109,7 @@ void transform_rows(double* c, std::size_t o, std::size_t n,
 // streamed once (read and written) while X is read from cache a quarter as often; the
 // inner loops are plain enough for the compiler to vectorise.
 template <int M>
-void rank_update(double* c, std::size_t n, const double* X, const double* Y) {
+inline void rank_update_kernel(double* c, std::size_t n, const double* X, const double* Y) {
   const std::size_t ld = n;
   std::size_t j = 0;
   for (; j + 4 <= n; j += 4) {
@@ -154,6 +157,23 @@ void rank_update(double* c, std::size_t n, const double* X, const double* Y) {
     }
   }
 }
+
+// The kernel compiled twice where the toolchain can dispatch at run time (GNU ifunc): for
+// x86-64-v3 (AVX2, FMA), which the update needs to stay memory-bound once C leaves the
+// caches only partly, and for the baseline.
+#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && !defined(__clang__)
+template <int M>
+[[gnu::target_clones("arch=x86-64-v3", "default")]] void rank_update(double* c, std::size_t n,
+                                                                     const double* X,
+                                                                     const double* Y) {
+  rank_update_kernel<M>(c, n, X, Y);
+}
+#else
+template <int M>
+void rank_update(double* c, std::size_t n, const double* X, const double* Y) {
+  rank_update_kernel<M>(c, n, X, Y);
+}
+#endif
 
 // Cholesky factor of an innovation covariance, or a clear error.
 Eigen::LLT<Matrix> factor_innovation(const Matrix& S, const char* what) {
