@@ -8,3 +8,4 @@ add_executable(smap
 target_link_libraries(smap PRIVATE smap::datasets CLI11::CLI11 nlohmann_json::nlohmann_json
                       smap_warnings)
 install(TARGETS smap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+include(${CMAKE_CURRENT_SOURCE_DIR}/study.cmake)

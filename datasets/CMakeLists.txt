@@ -10,6 +10,7 @@ add_library(smap_datasets STATIC
   isam.cc
   line_scanner.cc
   objective.cc
+  simulator.cc
   toro.cc
 )
 add_library(smap::datasets ALIAS smap_datasets)
