@@ -38,13 +38,16 @@ add_executable(smap
   cli/solve.cc
   cli/compare.cc
   cli/montecarlo.cc
+  cli/paper_figures.cc
 )
 target_link_libraries(smap PRIVATE smap::runner smap::datasets CLI11::CLI11
                       nlohmann_json::nlohmann_json smap_warnings)
 target_compile_definitions(smap PRIVATE
   SMAP_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/plot_report.py"
+  SMAP_PAPER_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/plot_paper.py"
   SMAP_PLOT_PYTHON="${smap_plot_python}")
 install(TARGETS smap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_report.py
+                 ${PROJECT_SOURCE_DIR}/scripts/plot_paper.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/smap)
 include(${CMAKE_CURRENT_SOURCE_DIR}/study.cmake)

@@ -21,5 +21,6 @@ void register_compare(CLI::App& app, Action& action);
 void register_montecarlo(CLI::App& app, Action& action);
 void register_simulate(CLI::App& app, Action& action);
 void register_paper_claims(CLI::App& app, Action& action);
+void register_paper_figures(CLI::App& app, Action& action);
 
 }  // namespace smap::cli
