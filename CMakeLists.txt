@@ -12,6 +12,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(SMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(SMAP_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (Clang only)" OFF)
 
 find_program(SMAP_CCACHE ccache)
 if(SMAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -37,6 +38,9 @@ add_subdirectory(stochastic_map)
 add_subdirectory(batch_ls)
 add_subdirectory(compare)
 add_subdirectory(examples)
+if(SMAP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 if(SMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)
