@@ -51,16 +51,14 @@ class G2oReader {
 
   void vertex_se2() {
     const NodeId id = in_.id();
-    NodeValue v(3);
-    v << in_.number(), in_.number(), in_.number();
+    NodeValue v = in_.numbers<3>();
     in_.expect_end();
     out_.add_vertex(id, NodeKind::kPose2, std::move(v));
   }
 
   void vertex_xy() {
     const NodeId id = in_.id();
-    NodeValue v(2);
-    v << in_.number(), in_.number();
+    NodeValue v = in_.numbers<2>();
     in_.expect_end();
     out_.add_vertex(id, NodeKind::kPoint2, std::move(v));
   }
@@ -80,8 +78,7 @@ class G2oReader {
     Edge e;
     e.kind = EdgeKind::kRelativePose2;
     e.nodes = {in_.id(), in_.id()};
-    e.z.resize(3);
-    e.z << in_.number(), in_.number(), in_.number();
+    e.z = in_.numbers<3>();
     double upper[6];
     read_numbers(in_, upper);
     in_.expect_end();
@@ -94,8 +91,7 @@ class G2oReader {
     Edge e;
     e.kind = EdgeKind::kPosePoint2;
     e.nodes = {in_.id(), in_.id()};
-    e.z.resize(2);
-    e.z << in_.number(), in_.number();
+    e.z = in_.numbers<2>();
     double upper[3];
     read_numbers(in_, upper);
     in_.expect_end();
@@ -125,8 +121,7 @@ class G2oReader {
     Edge e;
     e.kind = EdgeKind::kPrior;
     e.nodes = {in_.id()};
-    e.z.resize(3);
-    e.z << in_.number(), in_.number(), in_.number();
+    e.z = in_.numbers<3>();
     double upper[6];
     read_numbers(in_, upper);
     in_.expect_end();

@@ -29,8 +29,7 @@ void pose2_edge(LineScanner& in, GraphBuilder& out, std::string_view tag) {
   Edge e;
   e.kind = EdgeKind::kRelativePose2;
   e.nodes = {in.id(), in.id()};
-  e.z.resize(3);
-  e.z << in.number(), in.number(), in.number();
+  e.z = in.numbers<3>();
   double sqrt_info[6];
   for (double& x : sqrt_info) x = in.number();
   in.expect_end();
@@ -44,8 +43,7 @@ void landmark(LineScanner& in, GraphBuilder& out) {
   Edge e;
   e.kind = EdgeKind::kPosePoint2;
   e.nodes = {in.id(), in.id()};
-  e.z.resize(2);
-  e.z << in.number(), in.number();
+  e.z = in.numbers<2>();
   double sqrt_info[3];
   for (double& x : sqrt_info) x = in.number();
   in.expect_end();

@@ -48,6 +48,15 @@ class LineScanner {
   /// The next field as a finite double ("+1.5", "1e-3" and ".5" are numbers; "nan",
   /// "inf", "0x1p3" and "1.5.2" are not).
   double number();
+  /// The next N fields as finite doubles. Read into a vector rather than through Eigen's
+  /// comma initialiser, whose destructor asserts "too few coefficients" when a field
+  /// throws halfway (an abort instead of the ParseError in builds with assertions).
+  template <int N>
+  Eigen::Matrix<double, N, 1> numbers() {
+    Eigen::Matrix<double, N, 1> v;
+    for (int k = 0; k < N; ++k) v(k) = number();
+    return v;
+  }
   /// The next field as a node id: a decimal integer in [0, 2^63).
   NodeId id();
   /// True when the current line has no further field.

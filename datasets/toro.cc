@@ -39,8 +39,7 @@ Graph parse_toro(std::string_view text, const std::string& name, const ReadOptio
     if (tag == kVertex2.tag) {
       in.begin(kVertex2);
       const NodeId id = in.id();
-      NodeValue v(3);
-      v << in.number(), in.number(), in.number();
+      NodeValue v = in.numbers<3>();
       in.expect_end();
       out.add_vertex(id, NodeKind::kPose2, std::move(v));
       ++counts[0];
@@ -49,8 +48,7 @@ Graph parse_toro(std::string_view text, const std::string& name, const ReadOptio
       Edge e;
       e.kind = EdgeKind::kRelativePose2;
       e.nodes = {in.id(), in.id()};
-      e.z.resize(3);
-      e.z << in.number(), in.number(), in.number();
+      e.z = in.numbers<3>();
       double info[6];
       for (double& x : info) x = in.number();
       in.expect_end();
