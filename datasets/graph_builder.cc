@@ -84,6 +84,15 @@ void GraphBuilder::check_information(Information& omega, int split) {
                 format_double(smallest_eigenvalue(omega)) + ")");
 }
 
+void GraphBuilder::check_converted_information(const Information& omega) const {
+  if (is_positive_definite(omega)) return;
+  scanner_.fail(
+      "information matrix is not positive definite once converted to the measurement-frame "
+      "error (smallest eigenvalue " +
+      format_double(smallest_eigenvalue(omega)) +
+      "): the matrix as written is too ill-conditioned to convert");
+}
+
 void GraphBuilder::normalise_quaternion(double* q) const {
   const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   if (norm < 1e-6) scanner_.fail("zero quaternion");

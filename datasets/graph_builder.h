@@ -34,6 +34,11 @@ class GraphBuilder {
   /// split > 0, replaces it by its block-diagonal part (blocks [0, split), [split, n)) when
   /// that is positive definite, and counts it; otherwise throws ParseError naming the line.
   void check_information(Information& omega, int split);
+  /// Checks that Ω, converted from the file's error to the one smap scores (TORO and iSAM
+  /// pose-frame errors, iSAM Euler angles), is still positive definite: a file's matrix
+  /// that passed check_information but is ill-conditioned enough (condition number near
+  /// 1e16) can lose definiteness in the rounding of the conversion. Throws ParseError.
+  void check_converted_information(const Information& omega) const;
 
   /// Makes q = (qx, qy, qz, qw) of unit length. Throws ParseError when |q| < 1e-6 (a zero
   /// quaternion) or ||q| − 1| > 1e-2 (not a rotation: a wrong column is likelier than a

@@ -36,6 +36,7 @@ void pose2_edge(LineScanner& in, GraphBuilder& out, std::string_view tag) {
   Information omega = from_sqrt_upper_triangle(sqrt_info, 3);
   out.check_information(omega, 2);
   e.information = pose_frame_to_g2o_information2(omega, e.z(2));
+  out.check_converted_information(e.information);
   out.add_edge(tag, std::move(e), {NodeKind::kPose2, NodeKind::kPose2});
 }
 
@@ -75,6 +76,7 @@ void edge3(LineScanner& in, GraphBuilder& out) {
   e.z.resize(7);
   e.z << m[0], m[1], m[2], q.x(), q.y(), q.z(), q.w();
   e.information = isam_to_g2o_information3(omega, m[3], m[4], m[5]);
+  out.check_converted_information(e.information);
   out.add_edge(kEdge3.tag, std::move(e), {NodeKind::kPose3, NodeKind::kPose3});
 }
 

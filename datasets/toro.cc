@@ -55,6 +55,7 @@ Graph parse_toro(std::string_view text, const std::string& name, const ReadOptio
       Information omega = toro_matrix(info);
       out.check_information(omega, 2);
       e.information = pose_frame_to_g2o_information2(omega, e.z(2));
+      out.check_converted_information(e.information);
       out.add_edge(kEdge2.tag, std::move(e), {NodeKind::kPose2, NodeKind::kPose2});
       ++counts[1];
     } else {
