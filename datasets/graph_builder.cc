@@ -69,6 +69,9 @@ void GraphBuilder::add_edge(std::string_view tag, Edge&& edge, std::array<NodeKi
 void GraphBuilder::add_fixed(NodeId id) { fixed_.emplace_back(id, scanner_.line()); }
 
 void GraphBuilder::check_information(Information& omega, int split) {
+  if (!omega.allFinite()) {
+    scanner_.fail("information matrix overflows: an entry is beyond the range of double");
+  }
   if (is_positive_definite(omega)) return;
   if (options_.repair_information && split > 0) {
     Information repaired = block_diagonal(omega, split);
@@ -85,6 +88,11 @@ void GraphBuilder::check_information(Information& omega, int split) {
 }
 
 void GraphBuilder::check_converted_information(const Information& omega) const {
+  if (!omega.allFinite()) {
+    scanner_.fail(
+        "information matrix overflows once converted to the measurement-frame error: an "
+        "entry is beyond the range of double");
+  }
   if (is_positive_definite(omega)) return;
   scanner_.fail(
       "information matrix is not positive definite once converted to the measurement-frame "

@@ -47,6 +47,8 @@ bool cholesky_exists(const Information& omega) {
 }  // namespace
 
 bool is_positive_definite(const Information& omega) {
+  // Eigen's LLT reports success on NaN pivots (NaN <= 0 is false): no such matrix is definite.
+  if (!omega.allFinite()) return false;
   // Fixed-size factorisations for the sizes the formats use: this runs once per edge.
   switch (omega.rows()) {
     case 0:

@@ -17,7 +17,7 @@ Information from_upper_triangle(const double* upper, int n);
 /// Ω = RᵀR for the upper-triangular R given row by row (iSAM's square-root information).
 Information from_sqrt_upper_triangle(const double* upper, int n);
 
-/// True when Ω is positive definite (its Cholesky factorisation LLᵀ exists).
+/// True when Ω is finite and positive definite (its Cholesky factorisation LLᵀ exists).
 bool is_positive_definite(const Information& omega);
 /// Smallest eigenvalue of the symmetric Ω (for messages).
 double smallest_eigenvalue(const Information& omega);
