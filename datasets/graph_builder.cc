@@ -175,7 +175,18 @@ Graph GraphBuilder::build() {
     graph.mutable_node(*index).fixed = true;
   }
   if (!has_vertices) {
-    graph.set_values(spanning_tree_estimate(graph));
+    // Composing finite measurements can still overflow (two steps of 1e308): a graph must
+    // not hold a non-finite estimate, so such a file is bad input, named at the line that
+    // brought the node in.
+    const Estimate values = spanning_tree_estimate(graph);
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (values[i].allFinite()) continue;
+      const Node& node = graph.nodes()[i];
+      fail_at(node.line, "initial estimate of node " + std::to_string(node.id) +
+                             ", composed along the edges, overflows: the measurements are "
+                             "beyond the range of double");
+    }
+    graph.set_values(values);
     report_.initial_from_edges = true;
   }
   report_.comment_lines = scanner_.comment_lines();

@@ -48,7 +48,8 @@ class GraphBuilder {
 
   /// The graph. Throws ParseError for an empty file, an edge whose node has no vertex line
   /// (in files that have vertex lines), a node used as two kinds (in files without),
-  /// nodes that do not fit an edge's kind, or a FIX of an unknown id.
+  /// nodes that do not fit an edge's kind, a FIX of an unknown id, or (in files without
+  /// vertex lines) an initial estimate that overflows when composed along the edges.
   Graph build();
 
  private:
