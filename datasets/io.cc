@@ -125,7 +125,8 @@ Format detect_format(std::string_view text, const std::string& name) {
                      "information layouts); name the file .graph or .isam.txt, or give the "
                      "format");
   }
-  throw ParseError(name, first_line, "cannot tell the format: no g2o, TORO or iSAM tag", first_tag);
+  throw ParseError(name, first_line, "cannot tell the format: no g2o, TORO or iSAM tag",
+                   printable_token(first_tag));
 }
 
 Graph parse_graph(std::string_view text, const std::string& name, const ReadOptions& options,

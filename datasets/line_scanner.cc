@@ -13,7 +13,26 @@ namespace {
 
 bool is_separator(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
+constexpr std::size_t kTokenShown = 40;
+
 }  // namespace
+
+std::string printable_token(std::string_view token) {
+  constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t k = 0; k < token.size() && k < kTokenShown; ++k) {
+    const unsigned char c = static_cast<unsigned char>(token[k]);
+    if (c > 0x20 && c < 0x7f && c != '\\') {
+      out.push_back(static_cast<char>(c));
+    } else {
+      out += "\\x";
+      out.push_back(kHex[c >> 4]);
+      out.push_back(kHex[c & 0xf]);
+    }
+  }
+  if (token.size() > kTokenShown) out += "... (" + std::to_string(token.size()) + " bytes)";
+  return out;
+}
 
 LineScanner::LineScanner(std::string_view text, std::string name)
     : text_(text), name_(std::move(name)) {}
@@ -144,7 +163,7 @@ void LineScanner::expect_end() {
 }
 
 void LineScanner::fail(const std::string& message, std::string_view token) const {
-  throw ParseError(name_, line_, message, std::string(token));
+  throw ParseError(name_, line_, message, printable_token(token));
 }
 
 }  // namespace smap::datasets

@@ -21,6 +21,13 @@ struct TagLayout {
   int fields = 0;  ///< number of names in `layout`
 };
 
+/// A token as error messages show it: printable ASCII kept, every other byte (control
+/// characters, NUL, bytes of binary files or of non-ASCII text, and the backslash, so
+/// that the escapes are unambiguous) written as \xNN, and only the first 40 bytes shown
+/// ("..." and the full length after them), so that a message stays one short, printable
+/// line whatever the file holds.
+std::string printable_token(std::string_view token);
+
 /// Walks the lines of `text`. Separators are spaces, tabs and '\r' (so CRLF files read
 /// as LF files); a line whose first token starts with '#' is a comment.
 class LineScanner {
@@ -64,7 +71,7 @@ class LineScanner {
   /// Throws "extra field" when the current line has a further field.
   void expect_end();
 
-  /// Throws ParseError(file, current line, message, token).
+  /// Throws ParseError(file, current line, message, printable_token(token)).
   [[noreturn]] void fail(const std::string& message, std::string_view token = {}) const;
 
  private:
