@@ -13,7 +13,15 @@ namespace {
 
 bool is_separator(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
+constexpr std::string_view kUtf8ByteOrderMark = "\xEF\xBB\xBF";
 constexpr std::size_t kTokenShown = 40;
+
+std::string_view without_byte_order_mark(std::string_view text) {
+  if (text.substr(0, kUtf8ByteOrderMark.size()) == kUtf8ByteOrderMark) {
+    text.remove_prefix(kUtf8ByteOrderMark.size());
+  }
+  return text;
+}
 
 }  // namespace
 
@@ -35,7 +43,7 @@ std::string printable_token(std::string_view token) {
 }
 
 LineScanner::LineScanner(std::string_view text, std::string name)
-    : text_(text), name_(std::move(name)) {}
+    : text_(without_byte_order_mark(text)), name_(std::move(name)) {}
 
 std::pair<std::size_t, std::size_t> LineScanner::count_lines() const {
   std::size_t vertex_lines = 0;

@@ -29,7 +29,8 @@ struct TagLayout {
 std::string printable_token(std::string_view token);
 
 /// Walks the lines of `text`. Separators are spaces, tabs and '\r' (so CRLF files read
-/// as LF files); a line whose first token starts with '#' is a comment.
+/// as LF files); a line whose first token starts with '#' is a comment. A UTF-8 byte
+/// order mark at the start of the text (which some Windows editors write) is skipped.
 class LineScanner {
  public:
   /// `text` is viewed, not copied: it must outlive the scanner.
