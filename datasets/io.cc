@@ -78,6 +78,31 @@ std::string read_file(const std::string& path) {
   return text;
 }
 
+/// The file a write to `path` replaces: `path` itself or, when it is a symbolic link, the
+/// file its chain of links names (which need not exist yet), so that the link stays a link.
+std::string write_target(const std::string& path) {
+  namespace fs = std::filesystem;
+  fs::path target = path;
+  for (int hops = 0; hops < 40; ++hops) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(target, ec))) return target.string();
+    const fs::path next = fs::read_symlink(target, ec);
+    if (ec) throw std::runtime_error("cannot write " + path + ": " + ec.message());
+    target = next.is_absolute() ? next : target.parent_path() / next;
+  }
+  throw std::runtime_error("cannot write " + path + ": too many levels of symbolic links");
+}
+
+/// Why an existing file of this mode cannot be replaced; nullptr for a regular file.
+const char* not_replaceable(mode_t mode) {
+  if (S_ISREG(mode)) return nullptr;
+  if (S_ISDIR(mode)) return "is a directory";
+  if (S_ISFIFO(mode)) return "not a regular file (a FIFO)";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "not a regular file (a device)";
+  if (S_ISSOCK(mode)) return "not a regular file (a socket)";
+  return "not a regular file";
+}
+
 }  // namespace
 
 const char* to_string(Format format) {
@@ -173,13 +198,24 @@ void write_graph(const Graph& graph, const std::string& path, Format format) {
   }
   const std::string text = format_graph(graph, format);
 
+  // Only a regular file is replaced: renaming over a directory fails, and over a FIFO or a
+  // device (/dev/stdout, /dev/null) it would put a plain file in its place.
+  const std::string target = write_target(path);
+  struct stat existing {};
+  const bool exists = ::stat(target.c_str(), &existing) == 0;
+  if (exists) {
+    if (const char* why = not_replaceable(existing.st_mode)) {
+      throw std::runtime_error("cannot write " + path + ": " + why);
+    }
+  }
+
   // A temporary file in the target's directory (same file system, so rename() is atomic),
   // created exclusively; the umask applies to its mode as to any new file.
   static std::atomic<unsigned> counter{0};
   std::string temp;
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    temp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    temp = target + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
     fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0 && errno != EEXIST) break;
   }
@@ -208,7 +244,7 @@ void write_graph(const Graph& graph, const std::string& path, Format format) {
     ::unlink(temp.c_str());
     throw std::runtime_error("cannot write " + path + ": " + system_error_text(error));
   }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+  if (std::rename(temp.c_str(), target.c_str()) != 0) {
     const int error = errno;
     ::unlink(temp.c_str());
     throw std::runtime_error("cannot rename into " + path + ": " + system_error_text(error));
