@@ -210,7 +210,8 @@ void write_graph(const Graph& graph, const std::string& path, Format format) {
   }
 
   // A temporary file in the target's directory (same file system, so rename() is atomic),
-  // created exclusively; the umask applies to its mode as to any new file.
+  // created exclusively; the umask applies to its mode as to any new file, and a file it
+  // replaces passes on its permission bits.
   static std::atomic<unsigned> counter{0};
   std::string temp;
   int fd = -1;
@@ -229,6 +230,7 @@ void write_graph(const Graph& graph, const std::string& path, Format format) {
     throw std::runtime_error(std::string("cannot ") + what + " " + path + ": " +
                              system_error_text(error));
   };
+  if (exists && ::fchmod(fd, existing.st_mode & 0777) != 0) fail("set the mode of");
   std::size_t done = 0;
   while (done < text.size()) {
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
