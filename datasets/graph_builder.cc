@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -29,13 +30,13 @@ std::string format_double(double x) {
 }  // namespace
 
 GraphBuilder::GraphBuilder(LineScanner& scanner, const ReadOptions& options, ReadReport& report)
-    : scanner_(scanner), options_(options), report_(report) {
+    : scanner_(scanner), options_(options), report_(report), graph_(scanner.name()) {
+  // Upper bounds from the line counts; reserved room that is never used is never touched,
+  // so it costs address space, not memory. Without vertex lines a node per edge end.
   const auto [vertex_lines, other_lines] = scanner_.count_lines();
-  vertices_.reserve(vertex_lines);
-  vertex_index_.reserve(vertex_lines);
-  edges_.reserve(other_lines);
-  edge_tags_.reserve(other_lines);
-  edge_kinds_.reserve(other_lines);
+  reserve_nodes_ = vertex_lines != 0 ? vertex_lines : 2 * other_lines;
+  reserve_edges_ = other_lines;
+  graph_.reserve(reserve_nodes_, reserve_edges_);
 }
 
 void GraphBuilder::fail_at(std::size_t line, const std::string& message) const {
@@ -43,27 +44,82 @@ void GraphBuilder::fail_at(std::size_t line, const std::string& message) const {
 }
 
 void GraphBuilder::add_vertex(NodeId id, NodeKind kind, NodeValue value) {
-  const auto [it, inserted] = vertex_index_.emplace(id, vertices_.size());
-  if (!inserted) {
+  if (mode_ == Mode::kEdgesOnly) defer_edges_read_so_far();
+  mode_ = Mode::kVertices;
+  if (const std::optional<std::size_t> first = graph_.find(id)) {
     scanner_.fail("duplicate vertex id " + std::to_string(id) + " (first defined on line " +
-                  std::to_string(vertices_[it->second].line) + ")");
+                  std::to_string(graph_.nodes()[*first].line) + ")");
   }
   Node node;
   node.id = id;
   node.kind = kind;
   node.value = std::move(value);
   node.line = scanner_.line();
-  vertices_.push_back(std::move(node));
+  try {
+    graph_.add_node(std::move(node));
+  } catch (const std::invalid_argument& error) {
+    scanner_.fail(error.what());
+  }
+}
+
+void GraphBuilder::add_to_graph(std::string_view tag, Edge&& edge, std::size_t line) {
+  try {
+    graph_.add_edge(std::move(edge));
+  } catch (const std::invalid_argument& error) {
+    fail_at(line, std::string(tag) + ": " + error.what());
+  }
 }
 
 void GraphBuilder::add_edge(std::string_view tag, Edge&& edge, std::array<NodeKind, 2> kinds) {
   if (edge.nodes.size() == 2 && edge.nodes[0] == edge.nodes[1]) {
     scanner_.fail(std::string(tag) + " from node " + std::to_string(edge.nodes[0]) + " to itself");
   }
-  edge.line = scanner_.line();
-  edges_.push_back(std::move(edge));
-  edge_tags_.push_back(tag);
-  edge_kinds_.push_back(kinds);
+  const std::size_t line = scanner_.line();
+  edge.line = line;
+  if (mode_ == Mode::kVertices) {
+    bool known = deferred_.empty();
+    for (const NodeId id : edge.nodes) known = known && graph_.has_node(id);
+    if (known) {
+      add_to_graph(tag, std::move(edge), line);
+    } else {
+      deferred_.push_back(std::move(edge));
+      deferred_tags_.push_back(tag);
+    }
+    return;
+  }
+  mode_ = Mode::kEdgesOnly;
+  for (std::size_t k = 0; k < edge.nodes.size() && k < kinds.size(); ++k) {
+    const NodeId id = edge.nodes[k];
+    const NodeKind kind = kinds[k];
+    if (const std::optional<std::size_t> index = graph_.find(id)) {
+      const Node& first = graph_.nodes()[*index];
+      if (first.kind != kind) {
+        fail_at(line, std::string(tag) + " uses node " + std::to_string(id) + " as a " +
+                          to_string(kind) + ", but line " + std::to_string(first.line) +
+                          " made it a " + to_string(first.kind));
+      }
+      continue;
+    }
+    Node node;
+    node.id = id;
+    node.kind = kind;
+    node.value = unset_value(kind);
+    node.line = line;
+    graph_.add_node(std::move(node));
+  }
+  add_to_graph(tag, std::move(edge), line);
+  tags_.push_back(tag);
+}
+
+void GraphBuilder::defer_edges_read_so_far() {
+  deferred_.reserve(graph_.num_edges());
+  for (std::size_t e = 0; e < graph_.num_edges(); ++e) {
+    deferred_.push_back(std::move(graph_.mutable_edge(e)));
+  }
+  deferred_tags_ = std::move(tags_);
+  tags_.clear();
+  graph_ = Graph(scanner_.name());
+  graph_.reserve(reserve_nodes_, reserve_edges_);
 }
 
 void GraphBuilder::add_fixed(NodeId id) { fixed_.emplace_back(id, scanner_.line()); }
@@ -111,91 +167,48 @@ void GraphBuilder::normalise_quaternion(double* q) const {
   for (int k = 0; k < 4; ++k) q[k] /= norm;
 }
 
-void GraphBuilder::create_nodes_from_edges(Graph& graph) const {
-  // Kind and first line of every id, in order of first appearance.
-  std::unordered_map<NodeId, std::size_t> seen;  // id → index into `order`
-  std::vector<Node> order;
-  seen.reserve(edges_.size() + 1);
-  order.reserve(edges_.size() + 1);
-  for (std::size_t e = 0; e < edges_.size(); ++e) {
-    const Edge& edge = edges_[e];
-    for (std::size_t k = 0; k < edge.nodes.size(); ++k) {
-      const NodeId id = edge.nodes[k];
-      const NodeKind kind = edge_kinds_[e][k];
-      const auto [it, inserted] = seen.emplace(id, order.size());
-      if (inserted) {
-        Node node;
-        node.id = id;
-        node.kind = kind;
-        node.value = unset_value(kind);
-        node.line = edge.line;
-        order.push_back(std::move(node));
-      } else if (order[it->second].kind != kind) {
-        fail_at(edge.line, std::string(edge_tags_[e]) + " uses node " + std::to_string(id) +
-                               " as a " + to_string(kind) + ", but line " +
-                               std::to_string(order[it->second].line) + " made it a " +
-                               to_string(order[it->second].kind));
-      }
-    }
-  }
-  for (Node& node : order) graph.add_node(std::move(node));
-}
-
 Graph GraphBuilder::build() {
-  if (vertices_.empty() && edges_.empty()) {
+  if (mode_ == Mode::kEmpty) {
     throw ParseError(scanner_.name(), 0, "empty file: no vertex or edge lines");
   }
-  Graph graph(scanner_.name());
-  const bool has_vertices = !vertices_.empty();
-  graph.reserve(has_vertices ? vertices_.size() : 2 * edges_.size(), edges_.size());
-  if (has_vertices) {
-    for (std::size_t e = 0; e < edges_.size(); ++e) {
-      for (const NodeId id : edges_[e].nodes) {
-        if (vertex_index_.count(id) == 0) {
-          fail_at(edges_[e].line, std::string(edge_tags_[e]) + " refers to node " +
-                                      std::to_string(id) + ", which has no vertex line");
-        }
+  for (std::size_t e = 0; e < deferred_.size(); ++e) {
+    for (const NodeId id : deferred_[e].nodes) {
+      if (!graph_.has_node(id)) {
+        fail_at(deferred_[e].line, std::string(deferred_tags_[e]) + " refers to node " +
+                                       std::to_string(id) + ", which has no vertex line");
       }
     }
-    for (Node& node : vertices_) graph.add_node(std::move(node));
-  } else {
-    create_nodes_from_edges(graph);
   }
-  for (std::size_t e = 0; e < edges_.size(); ++e) {
-    const std::size_t line = edges_[e].line;
-    try {
-      graph.add_edge(std::move(edges_[e]));
-    } catch (const std::invalid_argument& error) {
-      fail_at(line, std::string(edge_tags_[e]) + ": " + error.what());
-    }
+  for (std::size_t e = 0; e < deferred_.size(); ++e) {
+    const std::size_t line = deferred_[e].line;
+    add_to_graph(deferred_tags_[e], std::move(deferred_[e]), line);
   }
+  deferred_ = {};
+  deferred_tags_ = {};
+  tags_ = {};
   for (const auto& [id, line] : fixed_) {
-    const std::optional<std::size_t> index = graph.find(id);
+    const std::optional<std::size_t> index = graph_.find(id);
     if (!index) fail_at(line, "FIX of unknown node " + std::to_string(id));
-    graph.mutable_node(*index).fixed = true;
+    graph_.mutable_node(*index).fixed = true;
   }
-  if (!has_vertices) {
+  if (mode_ == Mode::kEdgesOnly) {
     // Composing finite measurements can still overflow (two steps of 1e308): a graph must
     // not hold a non-finite estimate, so such a file is bad input, named at the line that
     // brought the node in.
-    const Estimate values = spanning_tree_estimate(graph);
+    const Estimate values = spanning_tree_estimate(graph_);
     for (std::size_t i = 0; i < values.size(); ++i) {
       if (values[i].allFinite()) continue;
-      const Node& node = graph.nodes()[i];
+      const Node& node = graph_.nodes()[i];
       fail_at(node.line, "initial estimate of node " + std::to_string(node.id) +
                              ", composed along the edges, overflows: the measurements are "
                              "beyond the range of double");
     }
-    graph.set_values(values);
+    graph_.set_values(values);
     report_.initial_from_edges = true;
   }
   report_.comment_lines = scanner_.comment_lines();
-  vertices_.clear();
-  vertex_index_.clear();
-  edges_.clear();
-  edge_tags_.clear();
-  edge_kinds_.clear();
-  return graph;
+  mode_ = Mode::kEmpty;
+  return std::move(graph_);
 }
 
 }  // namespace smap::datasets

@@ -7,7 +7,6 @@
 #include <array>
 #include <cstddef>
 #include <string_view>
-#include <unordered_map>
 #include <vector>
 
 #include "datasets/graph.h"
@@ -25,7 +24,8 @@ class GraphBuilder {
   void add_vertex(NodeId id, NodeKind kind, NodeValue value);
   /// An edge line (`tag` for messages; it must outlive build()); `kinds` are the kinds
   /// its nodes must have (the second is ignored for a one-node edge). Throws ParseError on
-  /// an edge from a node to itself.
+  /// an edge from a node to itself, on nodes that do not fit the edge's kind, and, in a
+  /// file without vertex lines so far, on a node used as two kinds.
   void add_edge(std::string_view tag, Edge&& edge, std::array<NodeKind, 2> kinds);
   /// A FIX line's id (applied in build(); an unknown id is an error there).
   void add_fixed(NodeId id);
@@ -46,24 +46,36 @@ class GraphBuilder {
   /// normalised quaternion reads back bit-exact.
   void normalise_quaternion(double* q) const;
 
-  /// The graph. Throws ParseError for an empty file, an edge whose node has no vertex line
-  /// (in files that have vertex lines), a node used as two kinds (in files without),
-  /// nodes that do not fit an edge's kind, a FIX of an unknown id, or (in files without
-  /// vertex lines) an initial estimate that overflows when composed along the edges.
+  /// The graph (call once). Throws ParseError for an empty file, an edge whose node has no
+  /// vertex line (in files that have vertex lines), a FIX of an unknown id, or (in files
+  /// without vertex lines) an initial estimate that overflows when composed along the
+  /// edges.
   Graph build();
 
  private:
+  /// What the lines read so far make of the file. Vertices and edges go straight into the
+  /// graph, so that each is held once (a 10^6-edge file would otherwise need twice the
+  /// memory of its graph): in a file with vertex lines, an edge whose nodes all exist
+  /// (and every edge after a first one that waits) is added at once; in a file whose
+  /// lines so far are edges, each id becomes a node at its first appearance.
+  enum class Mode { kEmpty, kVertices, kEdgesOnly };
+
   [[noreturn]] void fail_at(std::size_t line, const std::string& message) const;
-  void create_nodes_from_edges(Graph& graph) const;
+  void add_to_graph(std::string_view tag, Edge&& edge, std::size_t line);
+  /// A vertex line after edges: the nodes made from those edges were not the file's; its
+  /// edges wait for build() like any edge that comes before its vertices.
+  void defer_edges_read_so_far();
 
   LineScanner& scanner_;
   const ReadOptions& options_;
   ReadReport& report_;
-  std::vector<Node> vertices_;
-  std::unordered_map<NodeId, std::size_t> vertex_index_;
-  std::vector<Edge> edges_;
-  std::vector<std::string_view> edge_tags_;
-  std::vector<std::array<NodeKind, 2>> edge_kinds_;
+  std::size_t reserve_nodes_ = 0;
+  std::size_t reserve_edges_ = 0;
+  Mode mode_ = Mode::kEmpty;
+  Graph graph_;
+  std::vector<std::string_view> tags_;  ///< per edge of graph_ (kEdgesOnly)
+  std::vector<Edge> deferred_;          ///< edges waiting for their vertices (kVertices)
+  std::vector<std::string_view> deferred_tags_;
   std::vector<std::pair<NodeId, std::size_t>> fixed_;  ///< id, line
 };
 
