@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <optional>
+#include <stdexcept>
 #include <string_view>
 
 #include "datasets/graph.h"
@@ -119,6 +120,50 @@ std::string round_trip_failure(const ds::Graph& graph) {
   return {};
 }
 
+/// A graph TORO can carry (2-D poses, none fixed, relative-pose edges only) written as
+/// TORO reads back: same nodes bit for bit, same edges and measurements. (Ω goes through
+/// the frame conversion twice, so it is compared by the reader's checks only.)
+std::string toro_round_trip_failure(const ds::Graph& graph) {
+  for (const ds::Node& node : graph.nodes()) {
+    if (node.kind != ds::NodeKind::kPose2 || node.fixed) return {};
+  }
+  for (const ds::Edge& edge : graph.edges()) {
+    if (edge.kind != ds::EdgeKind::kRelativePose2) return {};
+  }
+  ds::ReadOptions options;
+  options.format = ds::Format::kToro;
+  std::optional<ds::Graph> back;
+  std::string text;
+  try {
+    text = ds::format_graph(graph, ds::Format::kToro);
+  } catch (const std::invalid_argument&) {
+    return {};  // the writer refuses what TORO cannot carry (datasets/toro.h)
+  }
+  try {
+    back = ds::parse_graph(text, "written.graph", options);
+  } catch (const ds::ParseError& e) {
+    return std::string("its TORO text does not read back: ") + e.what();
+  }
+  if (back->num_nodes() != graph.num_nodes() || back->num_edges() != graph.num_edges()) {
+    return "read back from its TORO text: different node or edge counts";
+  }
+  for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+    const ds::Node& x = graph.nodes()[i];
+    const ds::Node& y = back->nodes()[i];
+    if (x.id != y.id || !same_bits(x.value, y.value)) {
+      return "read back from its TORO text: " + where("different node", x.id, x.line);
+    }
+  }
+  for (std::size_t k = 0; k < graph.num_edges(); ++k) {
+    const ds::Edge& x = graph.edges()[k];
+    const ds::Edge& y = back->edges()[k];
+    if (x.nodes != y.nodes || !same_bits(x.z, y.z)) {
+      return "read back from its TORO text: " + where("different edge from", x.nodes[0], x.line);
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string input_name(datasets::Format format) {
@@ -166,6 +211,7 @@ std::string check_parse(const std::uint8_t* data, std::size_t size, datasets::Fo
     if (!*g) continue;
     std::string broken = broken_invariant(**g);
     if (broken.empty()) broken = round_trip_failure(**g);
+    if (broken.empty()) broken = toro_round_trip_failure(**g);
     if (!broken.empty()) return broken;
   }
   return {};

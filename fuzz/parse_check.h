@@ -1,8 +1,9 @@
 // What every graph reader must do with any input whatever, checked on one input: either
 // throw datasets::ParseError, or return a graph that holds only what the rest of smap may
 // rely on (finite values, unit quaternions, symmetric positive-definite information) and
-// that reads back bit for bit from the g2o text it writes. Shared by the libFuzzer targets
-// and by the regression test that replays their corpus (tests/reliability/).
+// that reads back bit for bit from the g2o text it writes (and, when TORO can carry it,
+// from its TORO text). Shared by the libFuzzer targets and by the regression test that
+// replays their corpus (tests/reliability/).
 #pragma once
 
 #include <cstddef>
