@@ -93,7 +93,17 @@ std::string format_toro(const Graph& graph) {
       for (const NodeId id : edge.nodes) message += " " + std::to_string(id);
       throw std::invalid_argument(message + "; only relative 2-D pose edges");
     }
+    // Rounding in the frame change can make an ill-conditioned Ω indefinite; the reader
+    // would refuse the line, so the writer does: it never writes what it cannot read.
     const Information omega = g2o_to_pose_frame_information2(edge.information, edge.z(2));
+    if (!is_positive_definite(omega) ||
+        !is_positive_definite(pose_frame_to_g2o_information2(omega, edge.z(2)))) {
+      throw std::invalid_argument("TORO: cannot write the edge between " +
+                                  std::to_string(edge.nodes[0]) + " and " +
+                                  std::to_string(edge.nodes[1]) +
+                                  ": its information is too ill-conditioned to convert to "
+                                  "TORO's pose-frame error and back");
+    }
     out += kEdge2.tag;
     append_id(out, edge.nodes[0]);
     append_id(out, edge.nodes[1]);

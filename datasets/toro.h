@@ -25,7 +25,9 @@ Graph parse_toro(std::string_view text, const std::string& name, const ReadOptio
 /// back to TORO's pose-frame form (Ω_toro = D Ω_g2o Dᵀ). Vertex values and measurements
 /// are written bit-exact; the information goes through one rotation each way, so a
 /// TORO → smap → TORO round trip reproduces it to a few ulps, not bit for bit. Throws
-/// std::invalid_argument for anything else (points, 3-D, priors, shapes, fixed nodes).
+/// std::invalid_argument for anything else (points, 3-D, priors, shapes, fixed nodes), and
+/// for an edge whose Ω is too ill-conditioned to stay positive definite through the
+/// conversion to TORO's form and back (what the reader would refuse).
 std::string format_toro(const Graph& graph);
 
 }  // namespace smap::datasets

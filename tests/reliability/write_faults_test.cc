@@ -172,6 +172,29 @@ TEST_F(WriteFault, CharacterDeviceIsRefusedBeforeAnythingIsCreated) {
   }
 }
 
+TEST_F(WriteFault, ToroRefusesInformationItCouldNotReadBack) {
+  // Ω = diag(1.1e-299, 1, 1) is positive definite, but rotated into TORO's pose frame by
+  // z_φ = 0.5 it rounds to a matrix with eigenvalue 0, which the TORO reader refuses.
+  ds::ReadOptions g2o;
+  g2o.format = ds::Format::kG2o;
+  const ds::Graph g = ds::parse_graph(
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0.5 11e-300 0 0 1 0 1\n", "ill.g2o",
+      g2o);
+  const std::string path = (dir_ / "ill.graph").string();
+  try {
+    ds::write_graph(g, path, ds::Format::kToro);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "TORO: cannot write the edge between 0 and 1: its information is too "
+              "ill-conditioned to convert to TORO's pose-frame error and back");
+  }
+  EXPECT_EQ(entries(), std::vector<std::string>{});
+  // As g2o, which needs no conversion, it writes and reads back.
+  ds::write_graph(g, (dir_ / "ill.g2o").string());
+  EXPECT_EQ(ds::read_graph((dir_ / "ill.g2o").string()).num_edges(), 1u);
+}
+
 using WriteTarget = TempDir;
 
 TEST_F(WriteTarget, SymbolicLinkIsFollowedAndKept) {
