@@ -195,6 +195,7 @@ void expect_unreadable(const std::string& path, const std::string& problem,
         return 2;
       },
       uid);
+  if (lib.exit_code == kCannotSwitchUser) GTEST_SKIP() << lib.err;
   EXPECT_EQ(lib.exit_code, 0) << lib.out << lib.err;
   EXPECT_EQ(lib.out, path + ": " + problem);
   const Outcome cli = run_smap({"info", path}, uid);

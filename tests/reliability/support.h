@@ -33,6 +33,8 @@ namespace fs = std::filesystem;
 
 /// The unprivileged user (Debian's `nobody`) that permission tests run as when root.
 inline constexpr uid_t kNobody = 65534;
+/// Exit code of a child that could not become that user (no CAP_SETUID): tests skip.
+inline constexpr int kCannotSwitchUser = 126;
 
 struct Outcome {
   int exit_code = -1;  ///< -1 when the child did not exit normally
@@ -85,8 +87,8 @@ inline Outcome run_child(const std::function<int()>& body, std::optional<uid_t> 
     ::dup2(err_pipe[1], STDERR_FILENO);
     for (const int fd : {out_pipe[0], out_pipe[1], err_pipe[0], err_pipe[1]}) ::close(fd);
     if (uid && (::setgroups(0, nullptr) != 0 || ::setgid(*uid) != 0 || ::setuid(*uid) != 0)) {
-      std::fprintf(stderr, "cannot become user %d\n", static_cast<int>(*uid));
-      ::_exit(126);
+      std::fprintf(stderr, "cannot become user %d to test permissions\n", static_cast<int>(*uid));
+      ::_exit(kCannotSwitchUser);
     }
     int code = 125;
     try {

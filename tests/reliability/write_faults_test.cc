@@ -77,6 +77,7 @@ TEST_F(WriteFault, DirectoryWithoutWritePermission) {
   const std::optional<uid_t> uid = ::geteuid() == 0 ? std::optional<uid_t>(kNobody) : std::nullopt;
   const Outcome r = write_in_child(chain(10), path, uid);
   fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add);
+  if (r.exit_code == kCannotSwitchUser) GTEST_SKIP() << r.err;
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, "cannot write " + path + ": Permission denied");
   EXPECT_EQ(slurp(path), kOld);
