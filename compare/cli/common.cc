@@ -47,8 +47,8 @@ void SolverFlags::add_to(CLI::App& app) {
   app.add_option("--iekf-iterations", iekf_max_iterations, "IEKF: iteration cap")
       ->capture_default_str();
   app.add_option("--init", init,
-                 "Batch start: file, odometry, rotation-first (2-D) or ekf (the filter's "
-                 "estimate)")
+                 "Batch start: auto (rotation-first for 2-D graphs, else file), file, odometry, "
+                 "rotation-first (2-D) or ekf (the filter's estimate)")
       ->capture_default_str();
   app.add_option("--max-iterations", max_iterations, "Batch: iteration cap (reported if hit)")
       ->capture_default_str();
@@ -84,7 +84,12 @@ compare::RunOptions SolverFlags::run_options() const {
   }
   o.filter.memory_limit_bytes = static_cast<std::size_t>(memory_limit_gb * 1e9);
 
-  if (init == "file") {
+  if (init == "auto") {
+    // Rotation-first reaches the lowest chi² on every 2-D shared dataset, and the same
+    // optimum as the file's start where that one is good (bench/RESULTS.md); resolved
+    // per graph by resolve_initial_guess().
+    o.batch.initial_guess = batch_ls::InitialGuess::kRotationFirst;
+  } else if (init == "file") {
     o.batch.initial_guess = batch_ls::InitialGuess::kFile;
   } else if (init == "odometry") {
     o.batch.initial_guess = batch_ls::InitialGuess::kOdometry;
@@ -93,7 +98,7 @@ compare::RunOptions SolverFlags::run_options() const {
   } else if (init == "ekf") {
     o.batch.initial_guess = batch_ls::InitialGuess::kGiven;  // filled by the caller
   } else {
-    throw std::invalid_argument("--init must be file, odometry, rotation-first or ekf");
+    throw std::invalid_argument("--init must be auto, file, odometry, rotation-first or ekf");
   }
   if (max_iterations < 1) throw std::invalid_argument("--max-iterations must be >= 1");
   o.batch.max_iterations = max_iterations;
@@ -129,6 +134,17 @@ void ProgressPrinter::operator()(const std::string& line) {
 
 std::function<void(const std::string&)> ProgressPrinter::callback() {
   return [this](const std::string& line) { (*this)(line); };
+}
+
+}  // namespace smap::cli
+
+namespace smap::cli {
+
+void resolve_initial_guess(const SolverFlags& flags, const datasets::Graph& graph,
+                           compare::RunOptions& options) {
+  if (flags.init != "auto") return;
+  options.batch.initial_guess = graph.dimension() == 2 ? batch_ls::InitialGuess::kRotationFirst
+                                                       : batch_ls::InitialGuess::kFile;
 }
 
 }  // namespace smap::cli

@@ -29,8 +29,8 @@ struct SolverFlags {
   double gate_probability = 0.0;
   bool joseph = false;
   int iekf_max_iterations = 10;
-  std::string init = "file";
-  int max_iterations = 200;
+  std::string init = "auto";
+  int max_iterations = 1000;
   bool autodiff = false;
   std::string robust = "none";
   double robust_scale = 1.0;
@@ -41,6 +41,10 @@ struct SolverFlags {
   /// Options for compare::run_solver; throws std::invalid_argument on a bad value.
   compare::RunOptions run_options() const;
 };
+
+/// --init auto: rotation-first for a 2-D graph, the file's values otherwise.
+void resolve_initial_guess(const SolverFlags& flags, const datasets::Graph& graph,
+                           compare::RunOptions& options);
 
 /// Prints progress lines on stderr for runs longer than a second, at most one a second.
 class ProgressPrinter {

@@ -113,6 +113,7 @@ int run_compare(const CompareCliOptions& o) {
     truth = align_truth(graph, t, o.truth);
   }
 
+  resolve_initial_guess(o.flags, graph, options);
   std::vector<compare::SolverRun> runs;
   for (const compare::SolverName s : solvers) {
     if (!o.flags.quiet) std::cerr << "smap: running " << compare::to_string(s) << "\n";

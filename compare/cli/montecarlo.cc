@@ -63,6 +63,7 @@ int run_montecarlo(const MonteCarloOptions& o) {
     sim.seed = datasets::mix_seed(o.seed, static_cast<std::uint64_t>(r));
     const datasets::Simulation s = datasets::simulate(sim);
     const datasets::Estimate truth = s.truth.values();
+    resolve_initial_guess(o.flags, s.graph, options);
     for (std::size_t k = 0; k < solvers.size(); ++k) {
       const compare::SolverRun run = compare::run_solver(s.graph, solvers[k], options);
       const compare::VsTruth vs = compare::compare_to_truth(s.graph, run, truth);

@@ -52,6 +52,7 @@ int run_solve(const SolveOptions& o) {
   options.progress = printer.callback();
   options.covariances = false;  // `solve` reports estimates; `compare` asks for marginals
   const datasets::Graph graph = o.input.read(o.path);
+  resolve_initial_guess(o.flags, graph, options);
 
   if (solver == compare::SolverName::kBatch && o.flags.init == "ekf") {
     const compare::SolverRun ekf = compare::run_solver(graph, compare::SolverName::kEkf, options);
