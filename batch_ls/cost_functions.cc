@@ -362,7 +362,8 @@ struct PosePoint3Residual {
 };
 
 // One factory per residual: `Analytic` or the autodiff twin of `Functor`, with the sizes
-// given once. The pointer goes straight into a unique_ptr (ownership to the caller).
+// given once. The cost function goes to the caller in a unique_ptr; the functor is owned
+// by the AutoDiffCostFunction it is handed to.
 template <typename Analytic, typename Functor, int R, int... Blocks, typename Z, typename SMat>
 std::unique_ptr<ceres::CostFunction> make(CostFamily family, const Z& z, const SMat& S) {
   if (family == CostFamily::kAnalytic) return std::make_unique<Analytic>(z, S);

@@ -24,8 +24,11 @@ datasets::Estimate odometry_guess(const datasets::Graph& graph);
 /// Rotation-first initialisation for 2-D graphs (in the spirit of LAGO, Carlone et al.
 /// 2014): (1) headings alone, by linear least squares on the relative angles
 ///   min Σ_ij w_ij (θ_j − θ_i − z_φ,ij − 2π k_ij)²,   w_ij = 1 / (Ω_ij⁻¹)_φφ,
-/// with the integers k_ij that unwrap each measured angle against the odometry spanning
-/// tree (k_ij = round((θ̄_j − θ̄_i − z_φ)/2π), θ̄ from odometry_guess), plus the heading
+/// with the integers k_ij that unwrap each measured angle against a spanning tree,
+/// k_ij = round((θ̄_j − θ̄_i − z_φ)/2π), θ̄ the measured angles summed along a breadth-first
+/// tree of the relative-pose edges grown from the held poses (the fewest edges to every
+/// pose, hence the least accumulated heading noise; the odometry chain accumulates enough
+/// on the noisy M3500 variants to unwrap loop closures wrongly), plus the heading
 /// terms of pose priors; (2) positions (poses and points) by linear least squares given
 /// the headings: with θ fixed every 2-D residual's translation part is linear in the
 /// positions, and its Ω-weighted square (cross terms with the now constant angular error

@@ -6,5 +6,5 @@ smap_add_test_suite(smap_batch_ls_tests
     manifolds_test.cc
     problem_test.cc
     solve_test.cc
-    tum_test.cc
+    output_test.cc
   LIBS smap::batch_ls GTest::gmock)

@@ -1,4 +1,4 @@
-#include "batch_ls/tum.h"
+#include "batch_ls/output.h"
 
 #include <cerrno>
 #include <cmath>
@@ -76,6 +76,17 @@ void write_tum(const std::string& path, const datasets::Graph& graph,
     std::remove(temporary.c_str());
     throw std::runtime_error(path + ": cannot rename into place (" + reason + ")");
   }
+}
+
+datasets::Graph with_values(const datasets::Graph& graph, const datasets::Estimate& estimate) {
+  datasets::Graph out = graph;
+  out.set_values(estimate);
+  return out;
+}
+
+void write_graph(const std::string& path, const datasets::Graph& graph,
+                 const datasets::Estimate& estimate, datasets::Format format) {
+  datasets::write_graph(with_values(graph, estimate), path, format);
 }
 
 }  // namespace smap::batch_ls

@@ -1,4 +1,5 @@
-// Trajectory output in the TUM RGB-D format, one pose per line
+// Writing an estimate out: the graph with the estimate as its values, as g2o (or TORO), and
+// the trajectory in the TUM RGB-D format, one pose per line
 //   timestamp tx ty tz qx qy qz qw
 // (the format evo and the TUM benchmark tools read), for comparing estimates externally.
 #pragma once
@@ -7,6 +8,7 @@
 #include <string>
 
 #include "datasets/graph.h"
+#include "datasets/io.h"
 
 namespace smap::batch_ls {
 
@@ -25,5 +27,15 @@ std::string format_tum(const datasets::Graph& graph, const datasets::Estimate& e
 /// half-written output). Throws std::runtime_error naming the path on I/O failure.
 void write_tum(const std::string& path, const datasets::Graph& graph,
                const datasets::Estimate& estimate, TumTimestamp timestamp = TumTimestamp::kNodeId);
+
+/// A copy of `graph` whose node values are `estimate` (aligned with graph.nodes());
+/// throws std::invalid_argument for an estimate of the wrong shape.
+datasets::Graph with_values(const datasets::Graph& graph, const datasets::Estimate& estimate);
+
+/// Writes the graph with `estimate` as its values (datasets::write_graph: full precision,
+/// through a temporary file renamed into place). Throws std::runtime_error on I/O failure.
+void write_graph(const std::string& path, const datasets::Graph& graph,
+                 const datasets::Estimate& estimate,
+                 datasets::Format format = datasets::Format::kG2o);
 
 }  // namespace smap::batch_ls
