@@ -21,8 +21,16 @@ struct TagLayout {
   int fields = 0;  ///< number of names in `layout`
 };
 
+/// A token as error messages show it: printable ASCII kept, every other byte (control
+/// characters, NUL, bytes of binary files or of non-ASCII text, and the backslash, so
+/// that the escapes are unambiguous) written as \xNN, and only the first 40 bytes shown
+/// ("..." and the full length after them), so that a message stays one short, printable
+/// line whatever the file holds.
+std::string printable_token(std::string_view token);
+
 /// Walks the lines of `text`. Separators are spaces, tabs and '\r' (so CRLF files read
-/// as LF files); a line whose first token starts with '#' is a comment.
+/// as LF files); a line whose first token starts with '#' is a comment. A UTF-8 byte
+/// order mark at the start of the text (which some Windows editors write) is skipped.
 class LineScanner {
  public:
   /// `text` is viewed, not copied: it must outlive the scanner.
@@ -48,6 +56,15 @@ class LineScanner {
   /// The next field as a finite double ("+1.5", "1e-3" and ".5" are numbers; "nan",
   /// "inf", "0x1p3" and "1.5.2" are not).
   double number();
+  /// The next N fields as finite doubles. Read into a vector rather than through Eigen's
+  /// comma initialiser, whose destructor asserts "too few coefficients" when a field
+  /// throws halfway (an abort instead of the ParseError in builds with assertions).
+  template <int N>
+  Eigen::Matrix<double, N, 1> numbers() {
+    Eigen::Matrix<double, N, 1> v;
+    for (int k = 0; k < N; ++k) v(k) = number();
+    return v;
+  }
   /// The next field as a node id: a decimal integer in [0, 2^63).
   NodeId id();
   /// True when the current line has no further field.
@@ -55,7 +72,7 @@ class LineScanner {
   /// Throws "extra field" when the current line has a further field.
   void expect_end();
 
-  /// Throws ParseError(file, current line, message, token).
+  /// Throws ParseError(file, current line, message, printable_token(token)).
   [[noreturn]] void fail(const std::string& message, std::string_view token = {}) const;
 
  private:

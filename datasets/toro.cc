@@ -39,8 +39,7 @@ Graph parse_toro(std::string_view text, const std::string& name, const ReadOptio
     if (tag == kVertex2.tag) {
       in.begin(kVertex2);
       const NodeId id = in.id();
-      NodeValue v(3);
-      v << in.number(), in.number(), in.number();
+      NodeValue v = in.numbers<3>();
       in.expect_end();
       out.add_vertex(id, NodeKind::kPose2, std::move(v));
       ++counts[0];
@@ -49,14 +48,14 @@ Graph parse_toro(std::string_view text, const std::string& name, const ReadOptio
       Edge e;
       e.kind = EdgeKind::kRelativePose2;
       e.nodes = {in.id(), in.id()};
-      e.z.resize(3);
-      e.z << in.number(), in.number(), in.number();
+      e.z = in.numbers<3>();
       double info[6];
       for (double& x : info) x = in.number();
       in.expect_end();
       Information omega = toro_matrix(info);
       out.check_information(omega, 2);
       e.information = pose_frame_to_g2o_information2(omega, e.z(2));
+      out.check_converted_information(e.information);
       out.add_edge(kEdge2.tag, std::move(e), {NodeKind::kPose2, NodeKind::kPose2});
       ++counts[1];
     } else {
@@ -94,7 +93,17 @@ std::string format_toro(const Graph& graph) {
       for (const NodeId id : edge.nodes) message += " " + std::to_string(id);
       throw std::invalid_argument(message + "; only relative 2-D pose edges");
     }
+    // Rounding in the frame change can make an ill-conditioned Ω indefinite; the reader
+    // would refuse the line, so the writer does: it never writes what it cannot read.
     const Information omega = g2o_to_pose_frame_information2(edge.information, edge.z(2));
+    if (!is_positive_definite(omega) ||
+        !is_positive_definite(pose_frame_to_g2o_information2(omega, edge.z(2)))) {
+      throw std::invalid_argument("TORO: cannot write the edge between " +
+                                  std::to_string(edge.nodes[0]) + " and " +
+                                  std::to_string(edge.nodes[1]) +
+                                  ": its information is too ill-conditioned to convert to "
+                                  "TORO's pose-frame error and back");
+    }
     out += kEdge2.tag;
     append_id(out, edge.nodes[0]);
     append_id(out, edge.nodes[1]);
