@@ -7,9 +7,10 @@ add_library(smap_batch_ls STATIC
   covariance.cc
   initialization.cc
   manifolds.cc
+  output.cc
   problem.cc
   solve.cc
-  output.cc
+  tum.cc
 )
 add_library(smap::batch_ls ALIAS smap_batch_ls)
 set_target_properties(smap_batch_ls PROPERTIES EXPORT_NAME batch_ls POSITION_INDEPENDENT_CODE ON)

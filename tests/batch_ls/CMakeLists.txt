@@ -4,7 +4,8 @@ smap_add_test_suite(smap_batch_ls_tests
     covariance_test.cc
     initialization_test.cc
     manifolds_test.cc
+    output_test.cc
     problem_test.cc
     solve_test.cc
-    output_test.cc
+    tum_test.cc
   LIBS smap::batch_ls GTest::gmock)
