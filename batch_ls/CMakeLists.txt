@@ -7,6 +7,7 @@ add_library(smap_batch_ls STATIC
   covariance.cc
   initialization.cc
   manifolds.cc
+  output.cc
   problem.cc
   solve.cc
   tum.cc
