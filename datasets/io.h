@@ -51,7 +51,9 @@ Graph parse_graph(std::string_view text, const std::string& name, const ReadOpti
 
 /// Writes g2o (or TORO) with full precision so that read → write → read is bit-exact.
 /// Written to a temporary file beside `path` and renamed into place: no half-written
-/// output, even when interrupted. Throws std::runtime_error on I/O failure.
+/// output, even when interrupted. Follows a symbolic link to its target, keeps the
+/// replaced file's permission bits, and refuses directories, FIFOs, devices and sockets
+/// before creating anything. Throws std::runtime_error on I/O failure.
 /// kAuto: TORO for a .graph path, g2o otherwise. Throws std::invalid_argument for kIsam
 /// and for what the format cannot carry (datasets/g2o.h, datasets/toro.h).
 void write_graph(const Graph& graph, const std::string& path, Format format = Format::kG2o);

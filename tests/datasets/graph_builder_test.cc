@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 
 namespace smap::datasets {
 namespace {
@@ -11,12 +12,14 @@ constexpr TagLayout kLine{"L", "", 0};
 
 // Drives a builder over a text of tag-only lines, one call per line.
 struct Fixture {
-  explicit Fixture(const std::string& text, ReadOptions o = {})
-      : options(o), in(text, "b.txt"), builder(in, options, report) {}
+  // The scanner views `text`, so the fixture owns it (a temporary would dangle).
+  explicit Fixture(std::string t, ReadOptions o = {})
+      : text(std::move(t)), options(o), in(text, "b.txt"), builder(in, options, report) {}
   void next() {
     ASSERT_TRUE(in.next_line());
     in.begin(kLine);
   }
+  std::string text;
   ReadOptions options;
   ReadReport report;
   LineScanner in;
