@@ -198,7 +198,16 @@ void expect_unreadable(const std::string& path, const std::string& problem,
   if (lib.exit_code == kCannotSwitchUser) GTEST_SKIP() << lib.err;
   EXPECT_EQ(lib.exit_code, 0) << lib.out << lib.err;
   EXPECT_EQ(lib.out, path + ": " + problem);
-  const Outcome cli = run_smap({"info", path}, uid);
+  std::string program = SMAP_EXECUTABLE;
+  if (uid) {
+    // A copy beside the file, which the unprivileged user can reach and execute.
+    const fs::path copy = fs::path(path).parent_path() / "smap";
+    fs::copy_file(program, copy, fs::copy_options::overwrite_existing);
+    fs::permissions(copy, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                              fs::perms::others_read | fs::perms::others_exec);
+    program = copy.string();
+  }
+  const Outcome cli = run_smap({"info", path}, uid, program);
   EXPECT_EQ(cli.exit_code, 2);
   EXPECT_EQ(cli.out, "");
   EXPECT_EQ(cli.err, path + ": " + problem + "\n");

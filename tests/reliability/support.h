@@ -115,11 +115,15 @@ inline Outcome run_child(const std::function<int()>& body, std::optional<uid_t> 
 }
 
 /// Runs the `smap` executable with `args` (no shell: arguments are passed as they are).
-inline Outcome run_smap(const std::vector<std::string>& args, std::optional<uid_t> uid = {}) {
+/// Runs `smap ARGS`, as `uid` when given. `program` overrides the executable: an
+/// unprivileged user may not reach the build tree (a clone under root's home), so the
+/// permission tests run a copy placed in their own world-readable directory.
+inline Outcome run_smap(const std::vector<std::string>& args, std::optional<uid_t> uid = {},
+                        const std::string& program_path = SMAP_EXECUTABLE) {
   return run_child(
       [&] {
         std::vector<char*> argv;
-        std::string program = SMAP_EXECUTABLE;
+        std::string program = program_path;
         argv.push_back(program.data());
         std::vector<std::string> copies = args;
         for (std::string& a : copies) argv.push_back(a.data());
