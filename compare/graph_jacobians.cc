@@ -165,14 +165,18 @@ Eigen::MatrixXd edge_block(const ds::Graph& graph, const Assembled& a, std::size
   return out;
 }
 
-void compare_blocks(const Eigen::MatrixXd& filter, const Eigen::MatrixXd& batch, double* abs,
-                    double* rel) {
+/// The error is taken relative to max(|batch_ij|, s, 1), s = max |S_kl|: for S = s·I that
+/// is the catalogue's measure |ΔH_ij| / max(|H_ij|, 1) on the unwhitened H. (Relative to
+/// |batch_ij| alone an entry that is small by cancellation inside H, 2e-6 out of terms ~1,
+/// would carry H's rounding 4e-15 magnified by the whitening 1e6 of a ground-truth file.)
+void compare_blocks(const Eigen::MatrixXd& filter, double scale, const Eigen::MatrixXd& batch,
+                    double* abs, double* rel) {
   *abs = 0.0;
   *rel = 0.0;
   for (Eigen::Index i = 0; i < filter.rows(); ++i) {
     for (Eigen::Index j = 0; j < filter.cols(); ++j) {
       const double error = std::abs(filter(i, j) - batch(i, j));
-      double r = error / std::max(std::abs(batch(i, j)), 1.0);
+      double r = error / std::max({std::abs(batch(i, j)), scale, 1.0});
       double a = error;
       if (!std::isfinite(r)) {
         r = std::numeric_limits<double>::infinity();
@@ -227,7 +231,9 @@ GraphJacobianCheck check_graph_jacobians(const ds::Graph& graph) {
     sm::Vector r;
     sm::Matrix H;
     c.r(x, &r, &H);
-    const Eigen::MatrixXd SH = whitening(graph, e) * H;
+    const Eigen::MatrixXd S = whitening(graph, e);
+    const Eigen::MatrixXd SH = S * H;
+    const double scale = S.cwiseAbs().maxCoeff();
     filter_seconds += seconds_since(t);
     if (SH.cols() != columns) {
       throw std::runtime_error(edge_text(graph, e) + ": the filter's H has " +
@@ -236,10 +242,10 @@ GraphJacobianCheck check_graph_jacobians(const ds::Graph& graph) {
     }
     EdgeJacobianCheck check;
     check.edge = e;
-    compare_blocks(SH, edge_block(graph, analytic, e, node_index, columns), &check.abs_vs_analytic,
-                   &check.rel_vs_analytic);
-    compare_blocks(SH, edge_block(graph, autodiff, e, node_index, columns), &check.abs_vs_autodiff,
-                   &check.rel_vs_autodiff);
+    compare_blocks(SH, scale, edge_block(graph, analytic, e, node_index, columns),
+                   &check.abs_vs_analytic, &check.rel_vs_analytic);
+    compare_blocks(SH, scale, edge_block(graph, autodiff, e, node_index, columns),
+                   &check.abs_vs_autodiff, &check.rel_vs_autodiff);
     result.max_abs_vs_analytic = std::max(result.max_abs_vs_analytic, check.abs_vs_analytic);
     result.max_rel_vs_analytic = std::max(result.max_rel_vs_analytic, check.rel_vs_analytic);
     result.max_abs_vs_autodiff = std::max(result.max_abs_vs_autodiff, check.abs_vs_autodiff);

@@ -21,7 +21,8 @@
 
 namespace smap::compare {
 
-/// The worst entry of one edge's comparison: |a − b| / max(|b|, 1), b the batch value.
+/// The worst entry of one edge's comparison: |a − b| / max(|b|, max|S|, 1), a the filter's
+/// S·H, b the batch value (for S = s·I: |ΔH| / max(|H|, 1), the catalogue's measure on H).
 struct EdgeJacobianCheck {
   std::size_t edge = 0;
   double abs_vs_analytic = 0.0;  ///< S·H against the analytic-cost Jacobian

@@ -68,7 +68,7 @@ int run_graph(const CheckJacobiansOptions& o) {
       << "  vs autodiff costs: max abs " << sci(result.max_abs_vs_autodiff) << ", max rel "
       << sci(result.max_rel_vs_autodiff) << "\n"
       << "tolerance " << sci(o.tolerance)
-      << " (relative to max(|batch|, 1)): " << (over == 0 ? "PASS" : "FAIL") << ", " << over
+      << " (relative to max(|batch|, max|S|, 1)): " << (over == 0 ? "PASS" : "FAIL") << ", " << over
       << " edges over\n"
       << "seconds: filter models " << std::fixed << std::setprecision(3) << result.filter_seconds
       << ", analytic Evaluate " << result.analytic_seconds << ", autodiff Evaluate "
