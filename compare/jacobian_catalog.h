@@ -1,11 +1,11 @@
 // The catalogue behind `smap check-jacobians`: every analytic Jacobian of geometry/ (the
 // 2-D algebra of §3.2, points, the g2o errors, the §5 rectangle, the 3-D quaternion pose
 // with its SO(3) exp/log Jacobians, the Z-Y-Z and roll-pitch-yaw forms of App. A and the
-// paper's printed App. A Jacobians), the H of every Case II model of
-// stochastic_map/models.h and the Jacobians of every analytic cost function of
-// batch_ls/cost_functions.h, each compared by geometry/jacobian_check.h with ceres::Jet
-// autodiff of the same function at seeded random points and at edge cases (docs/
-// JACOBIAN_CHECK.md, "The command").
+// paper's printed App. A Jacobians), the H of every Case II model, the G_x, G_z of every
+// Case I-b relation and the F_x, F_y of every motion of stochastic_map/models.h, and the Jacobians
+// of every analytic cost function of batch_ls/cost_functions.h, each compared by
+// geometry/jacobian_check.h with ceres::Jet autodiff of the same function at seeded random points
+// and at edge cases (docs/ JACOBIAN_CHECK.md, "The command").
 #pragma once
 
 #include <cstdint>

@@ -151,7 +151,10 @@ TEST(JacobianCatalogue, EveryRowPassesExceptTheZyzErrata) {
                                "models relative_pose 3-D H",
                                "models rectangle (paper 5) H",
                                "costs analytic EDGE_SE3:QUAT (relative_pose_error)",
-                               "costs autodiff rectangle, exact (penalty 1e4)"}) {
+                               "costs autodiff rectangle, exact (penalty 1e4)",
+                               "models relative_pose_entry 3-D G_x,G_z",
+                               "models odometry (motion) 2-D reversed F_x,F_y",
+                               "models compounding (motion) 3-D endpoint F_x"}) {
     EXPECT_EQ(names.count(required), 1u) << "missing row " << required;
   }
 }
