@@ -139,6 +139,27 @@ TEST_F(CheckJacobiansCli, AGraphWrittenHerePassesAtItsEstimateAndWhenPerturbed) 
   }
 }
 
+TEST_F(CheckJacobiansCli, AGraphOverTheToleranceExitsOneAndNamesItsWorstEdge) {
+  // In 3-D the filter's H and Ceres' tangent Jacobian differ by rounding (~1e-16), which a
+  // tolerance of 1e-300 turns into a failure: the failing path and its report.
+  const std::string path = write("loop3d.g2o",
+                                 "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"
+                                 "VERTEX_SE3:QUAT 1 1.1 0.2 -0.1 0.1 0.2 0.3 0.9273618495495703\n"
+                                 "VERTEX_SE3:QUAT 2 2.3 1.2 0.4 -0.3 0.1 0.2 0.9273618495495703\n"
+                                 "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0.1 0.99498743710662 "
+                                 "100 0 0 0 0 0 100 0 0 0 0 100 0 0 0 400 0 0 400 0 400\n"
+                                 "EDGE_SE3:QUAT 1 2 1 0.5 0 0.1 0 0 0.99498743710662 "
+                                 "100 0 0 0 0 0 100 0 0 0 0 100 0 0 0 400 0 0 400 0 400\n"
+                                 "EDGE_SE3:QUAT 2 0 -2 -1 0 0 0.2 0 0.9797958971132712 "
+                                 "100 0 0 0 0 0 100 0 0 0 0 100 0 0 0 400 0 0 400 0 400\n");
+  const Outcome pass = run("check-jacobians '" + path + "'");
+  EXPECT_EQ(pass.exit_code, 0) << pass.out << pass.err;
+  const Outcome fail = run("check-jacobians '" + path + "' --tolerance 1e-300 --worst 1");
+  EXPECT_EQ(fail.exit_code, 1) << fail.out << fail.err;
+  EXPECT_NE(fail.out.find("FAIL"), std::string::npos) << fail.out;
+  EXPECT_NE(fail.out.find("relative_pose3"), std::string::npos) << fail.out;
+}
+
 TEST_F(CheckJacobiansCli, ASharedDatasetPasses) {
   const std::string path = std::string(SMAP_DATA_DIR) + "/2d/intel.g2o";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
