@@ -157,7 +157,8 @@ void register_check_jacobians(CLI::App& app, Action& action) {
   options->seed_option =
       sub->add_option("--seed", options->seed, "Seed of the random points")->capture_default_str();
   sub->add_option("--tolerance", options->tolerance,
-                  "Pass when every entry has |analytic - reference| / max(|reference|, 1) <= this")
+                  "Pass when every entry has |analytic - reference| / max(|reference|, 1) <= this "
+                  "(GRAPH: / max(|batch|, max|S|, 1), S the edge's whitening)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_option("--json", options->json, "Also write the results as JSON to this file");
