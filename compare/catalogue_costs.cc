@@ -133,12 +133,32 @@ Eigen::VectorXd flat(const std::vector<std::vector<double>>& x) {
   return Eigen::Map<const Eigen::VectorXd>(all.data(), static_cast<Eigen::Index>(all.size()));
 }
 
-/// A cost row: `setup(rng)` returns the graph, the node values and the residual f over the
+/// The value of node k at point e: random (e < 0), or the edge cases of catalogue_support.h
+/// in turn, node k starting k places further on.
+Eigen::Vector3d pose2_at(Rng& rng, int e, int k) {
+  const auto edges = edge_poses2();
+  return e < 0 ? random_pose2(rng) : edges[(e + k) % edges.size()];
+}
+Vec2 point2_at(Rng& rng, int e, int k) {
+  const auto edges = edge_points2();
+  return e < 0 ? random_point2(rng) : edges[(e + k) % edges.size()];
+}
+g::Pose3d pose3_at(Rng& rng, int e, int k) {
+  const auto edges = edge_poses3();
+  return e < 0 ? random_pose3(rng) : edges[(e + k) % edges.size()];
+}
+Vec3 point3_at(Rng& rng, int e, int k) {
+  const auto edges = edge_points3();
+  return e < 0 ? random_point3(rng) : edges[(e + k) % edges.size()];
+}
+constexpr int kCostEdges = 5;  ///< every edge-case pose once
+
+/// A cost row: `setup(rng, e)` returns the graph, the node values and the residual f over the
 /// tangents (whitened with S), checked with `check_cost<M, Ns...>`.
 template <int M, int... Ns, typename Setup>
 RowOutcome cost_row(const CatalogueOptions& o, bl::CostFamily family, const Setup& setup) {
-  return run_points(o, 0, [&](Rng& rng, int, RowAccumulator& acc) {
-    const auto [graph, x, f] = setup(rng);
+  return run_points(o, kCostEdges, [&](Rng& rng, int e, RowAccumulator& acc) {
+    const auto [graph, x, f] = setup(rng, e);
     bl::CostOptions options;
     options.family = family;
     const std::unique_ptr<ceres::CostFunction> cost = bl::create_cost_function(graph, 0, options);
@@ -175,16 +195,18 @@ std::vector<CatalogueEntry> catalogue_costs() {
                          std::function<RowOutcome(const CatalogueOptions&)> run) {
       rows.push_back(CatalogueEntry{
           prefix + name, "costs", Expectation::kMatch,
-          "random nodes and information, tangent Jacobian as Ceres forms it", std::move(run)});
+          "random information; nodes random and at the edge cases of geometry-2d/3d; tangent "
+          "Jacobian as Ceres forms it",
+          std::move(run)});
     };
     add("EDGE_SE2 (relative_pose_error)", [family](const CatalogueOptions& o) {
-      return cost_row<3, 3, 3>(o, family, [](Rng& rng) {
+      return cost_row<3, 3, 3>(o, family, [](Rng& rng, int e) {
         const Eigen::Vector3d z = random_pose2(rng);
         ds::Graph graph =
             one_edge(EK::kRelativePose2, {NK::kPose2, NK::kPose2}, z, random_information(rng, 3));
         const auto S = fixed<3>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(random_pose2(rng)),
-                                           as_vector(random_pose2(rng))};
+        std::vector<std::vector<double>> x{as_vector(pose2_at(rng, e, 0)),
+                                           as_vector(pose2_at(rng, e, 1))};
         auto f = [S, z, x](const auto& da, const auto& db) {
           using T = ScalarOf<decltype(da)>;
           return g::Pose2<T>(S.cast<T>() * g::relative_pose_error(shifted(x[0], da),
@@ -195,13 +217,13 @@ std::vector<CatalogueEntry> catalogue_costs() {
       });
     });
     add("EDGE_SE2_XY (pose_point_error)", [family](const CatalogueOptions& o) {
-      return cost_row<2, 3, 2>(o, family, [](Rng& rng) {
+      return cost_row<2, 3, 2>(o, family, [](Rng& rng, int e) {
         const Eigen::Vector2d z = random_point2(rng);
         ds::Graph graph =
             one_edge(EK::kPosePoint2, {NK::kPose2, NK::kPoint2}, z, random_information(rng, 2));
         const auto S = fixed<2>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(random_pose2(rng)),
-                                           as_vector(random_point2(rng))};
+        std::vector<std::vector<double>> x{as_vector(pose2_at(rng, e, 0)),
+                                           as_vector(point2_at(rng, e, 1))};
         auto f = [S, z, x](const auto& da, const auto& dl) {
           using T = ScalarOf<decltype(da)>;
           return g::Point2<T>(S.cast<T>() * g::pose_point_error(shifted(x[0], da),
@@ -212,11 +234,11 @@ std::vector<CatalogueEntry> catalogue_costs() {
       });
     });
     add("prior pose2 (pose_prior_error)", [family](const CatalogueOptions& o) {
-      return cost_row<3, 3>(o, family, [](Rng& rng) {
+      return cost_row<3, 3>(o, family, [](Rng& rng, int e) {
         const Eigen::Vector3d z = random_pose2(rng);
         ds::Graph graph = one_edge(EK::kPrior, {NK::kPose2}, z, random_information(rng, 3));
         const auto S = fixed<3>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(random_pose2(rng))};
+        std::vector<std::vector<double>> x{as_vector(pose2_at(rng, e, 0))};
         auto f = [S, z, x](const auto& da) {
           using T = ScalarOf<decltype(da)>;
           return g::Pose2<T>(S.cast<T>() *
@@ -226,11 +248,11 @@ std::vector<CatalogueEntry> catalogue_costs() {
       });
     });
     add("prior point2", [family](const CatalogueOptions& o) {
-      return cost_row<2, 2>(o, family, [](Rng& rng) {
+      return cost_row<2, 2>(o, family, [](Rng& rng, int e) {
         const Eigen::Vector2d z = random_point2(rng);
         ds::Graph graph = one_edge(EK::kPrior, {NK::kPoint2}, z, random_information(rng, 2));
         const auto S = fixed<2>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(random_point2(rng))};
+        std::vector<std::vector<double>> x{as_vector(point2_at(rng, e, 0))};
         auto f = [S, z, x](const auto& dl) {
           using T = ScalarOf<decltype(dl)>;
           return g::Point2<T>(S.cast<T>() * (shifted(x[0], dl) - z.cast<T>()));
@@ -241,13 +263,13 @@ std::vector<CatalogueEntry> catalogue_costs() {
     for (const bool exact : {false, true}) {
       add(exact ? "rectangle, exact (penalty 1e4)" : "rectangle (shapes)",
           [family, exact](const CatalogueOptions& o) {
-            return cost_row<3, 2, 2, 2, 2>(o, family, [exact](Rng& rng) {
+            return cost_row<3, 2, 2, 2, 2>(o, family, [exact](Rng& rng, int e) {
               ds::Graph graph =
                   one_edge(EK::kShape, {NK::kPoint2, NK::kPoint2, NK::kPoint2, NK::kPoint2},
                            Eigen::Vector3d::Zero(), random_information(rng, 3), exact);
               const auto S = fixed<3>(sqrt_information(graph));
               std::vector<std::vector<double>> x;
-              for (int k = 0; k < 4; ++k) x.push_back(as_vector(random_point2(rng)));
+              for (int k = 0; k < 4; ++k) x.push_back(as_vector(point2_at(rng, e, k)));
               auto f = [S, x](const auto& d0, const auto& d1, const auto& d2, const auto& d3) {
                 using T = ScalarOf<decltype(d0)>;
                 return g::Vec3<T>(S.cast<T>() * g::rectangle(shifted(x[0], d0), shifted(x[1], d1),
@@ -258,13 +280,13 @@ std::vector<CatalogueEntry> catalogue_costs() {
           });
     }
     add("EDGE_SE3:QUAT (relative_pose_error)", [family](const CatalogueOptions& o) {
-      return cost_row<6, 6, 6>(o, family, [](Rng& rng) {
+      return cost_row<6, 6, 6>(o, family, [](Rng& rng, int e) {
         const g::Pose3d z = random_pose3(rng);
         ds::Graph graph = one_edge(EK::kRelativePose3, {NK::kPose3, NK::kPose3}, values(z),
                                    random_information(rng, 6));
         const auto S = fixed<6>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(values(random_pose3(rng))),
-                                           as_vector(values(random_pose3(rng)))};
+        std::vector<std::vector<double>> x{as_vector(values(pose3_at(rng, e, 0))),
+                                           as_vector(values(pose3_at(rng, e, 1)))};
         auto f = [S, z, x](const auto& da, const auto& db) {
           using T = ScalarOf<decltype(da)>;
           return g::Vec6<T>(S.cast<T>() * g::relative_pose_error(shifted3(x[0], da),
@@ -274,11 +296,11 @@ std::vector<CatalogueEntry> catalogue_costs() {
       });
     });
     add("prior pose3 (pose_prior_error)", [family](const CatalogueOptions& o) {
-      return cost_row<6, 6>(o, family, [](Rng& rng) {
+      return cost_row<6, 6>(o, family, [](Rng& rng, int e) {
         const g::Pose3d z = random_pose3(rng);
         ds::Graph graph = one_edge(EK::kPrior, {NK::kPose3}, values(z), random_information(rng, 6));
         const auto S = fixed<6>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(values(random_pose3(rng)))};
+        std::vector<std::vector<double>> x{as_vector(values(pose3_at(rng, e, 0)))};
         auto f = [S, z, x](const auto& da) {
           using T = ScalarOf<decltype(da)>;
           return g::Vec6<T>(S.cast<T>() * g::pose_prior_error(shifted3(x[0], da), z.cast<T>()));
@@ -287,13 +309,13 @@ std::vector<CatalogueEntry> catalogue_costs() {
       });
     });
     add("pose3 -> point3 (pose_point_error)", [family](const CatalogueOptions& o) {
-      return cost_row<3, 6, 3>(o, family, [](Rng& rng) {
+      return cost_row<3, 6, 3>(o, family, [](Rng& rng, int e) {
         const Eigen::Vector3d z = random_point3(rng);
         ds::Graph graph =
             one_edge(EK::kPosePoint3, {NK::kPose3, NK::kPoint3}, z, random_information(rng, 3));
         const auto S = fixed<3>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(values(random_pose3(rng))),
-                                           as_vector(random_point3(rng))};
+        std::vector<std::vector<double>> x{as_vector(values(pose3_at(rng, e, 0))),
+                                           as_vector(point3_at(rng, e, 1))};
         auto f = [S, z, x](const auto& da, const auto& dl) {
           using T = ScalarOf<decltype(da)>;
           return g::Vec3<T>(S.cast<T>() * g::pose_point_error(shifted3(x[0], da),
@@ -304,11 +326,11 @@ std::vector<CatalogueEntry> catalogue_costs() {
       });
     });
     add("prior point3", [family](const CatalogueOptions& o) {
-      return cost_row<3, 3>(o, family, [](Rng& rng) {
+      return cost_row<3, 3>(o, family, [](Rng& rng, int e) {
         const Eigen::Vector3d z = random_point3(rng);
         ds::Graph graph = one_edge(EK::kPrior, {NK::kPoint3}, z, random_information(rng, 3));
         const auto S = fixed<3>(sqrt_information(graph));
-        std::vector<std::vector<double>> x{as_vector(random_point3(rng))};
+        std::vector<std::vector<double>> x{as_vector(point3_at(rng, e, 0))};
         auto f = [S, z, x](const auto& dl) {
           using T = ScalarOf<decltype(dl)>;
           return g::Vec3<T>(S.cast<T>() * (shifted(x[0], dl) - z.cast<T>()));
