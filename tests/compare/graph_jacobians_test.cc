@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <filesystem>
+#include <initializer_list>
 #include <random>
 #include <sstream>
 #include <string>
@@ -98,6 +100,52 @@ TEST(GraphJacobians, WorstEdgesAreSortedAndBounded) {
     EXPECT_LE(e.worst_relative(), r.edges[worst[0]].worst_relative());
   }
   EXPECT_EQ(worst_edges(r, 100).size(), graph.num_edges());
+}
+
+TEST(GraphJacobians, FixedNodesPriorsAndAnExactRectangleAreComparedToo) {
+  // Built in memory: the g2o text has no rectangle tag. A fixed pose (g2o FIX), a pose
+  // prior, four landmarks seen from the poses, a point prior and the §5 rectangle as an
+  // exact constraint (whitened by the 1e4 penalty of the batch problem).
+  ds::Graph graph("rectangle");
+  const auto node = [&](ds::NodeId id, ds::NodeKind kind, std::initializer_list<double> v,
+                        bool fixed = false) {
+    ds::Node n;
+    n.id = id;
+    n.kind = kind;
+    n.value = Eigen::Map<const Eigen::VectorXd>(v.begin(), static_cast<Eigen::Index>(v.size()));
+    n.fixed = fixed;
+    graph.add_node(n);
+  };
+  const auto edge = [&](ds::EdgeKind kind, std::vector<ds::NodeId> nodes, Eigen::VectorXd z,
+                        int rows, bool exact = false) {
+    ds::Edge e;
+    e.kind = kind;
+    e.nodes = std::move(nodes);
+    e.z = z;
+    e.information = 50.0 * Eigen::MatrixXd::Identity(rows, rows);
+    e.information(0, rows - 1) = e.information(rows - 1, 0) = 3.0;
+    e.exact = exact;
+    if (kind == ds::EdgeKind::kShape) e.shape = ds::ShapeKind::kRectangle;
+    graph.add_edge(e);
+  };
+  node(0, ds::NodeKind::kPose2, {0.0, 0.0, 0.0}, true);
+  node(1, ds::NodeKind::kPose2, {1.5, -0.3, 2.9});
+  node(10, ds::NodeKind::kPoint2, {2.0, 1.0});
+  node(11, ds::NodeKind::kPoint2, {4.1, 0.9});
+  node(12, ds::NodeKind::kPoint2, {4.0, 3.2});
+  node(13, ds::NodeKind::kPoint2, {1.8, 3.0});
+  edge(ds::EdgeKind::kRelativePose2, {0, 1}, Eigen::Vector3d(1, 0, 3.1), 3);
+  edge(ds::EdgeKind::kPrior, {1}, Eigen::Vector3d(1.4, -0.2, -3.1), 3);
+  for (ds::NodeId l = 10; l <= 13; ++l) {
+    edge(ds::EdgeKind::kPosePoint2, {l % 2, l}, Eigen::Vector2d(1, 2), 2);
+  }
+  edge(ds::EdgeKind::kPrior, {12}, Eigen::Vector2d(4, 3), 2);
+  edge(ds::EdgeKind::kShape, {10, 11, 12, 13}, Eigen::Vector3d::Zero(), 3, true);
+  const GraphJacobianCheck r = check_graph_jacobians(graph);
+  ASSERT_EQ(r.edges.size(), graph.num_edges());
+  EXPECT_EQ(r.jacobian_columns, 2u * 3u + 4u * 2u);  // the fixed pose's columns included
+  EXPECT_LE(r.max_rel_vs_analytic, 1e-12);
+  EXPECT_LE(r.max_rel_vs_autodiff, 1e-12);
 }
 
 TEST(GraphJacobians, ASharedDataset) {
