@@ -51,3 +51,4 @@ install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_report.py
                  ${PROJECT_SOURCE_DIR}/scripts/plot_paper.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/smap)
 include(${CMAKE_CURRENT_SOURCE_DIR}/study.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench.cmake)

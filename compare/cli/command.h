@@ -22,5 +22,6 @@ void register_montecarlo(CLI::App& app, Action& action);
 void register_simulate(CLI::App& app, Action& action);
 void register_paper_claims(CLI::App& app, Action& action);
 void register_paper_figures(CLI::App& app, Action& action);
+void register_bench(CLI::App& app, Action& action);
 
 }  // namespace smap::cli

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   smap::cli::register_simulate(app, action);
   smap::cli::register_paper_claims(app, action);
   smap::cli::register_paper_figures(app, action);
+  smap::cli::register_bench(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

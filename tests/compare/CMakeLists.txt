@@ -25,3 +25,4 @@ add_test(NAME compare.paper_figures_plot
                  ${paper_plot_python} ${PROJECT_SOURCE_DIR}/scripts/plot_paper.py
                  ${CMAKE_CURRENT_BINARY_DIR}/paper_figures_plot_test)
 set_tests_properties(compare.paper_figures_plot PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench.cmake)

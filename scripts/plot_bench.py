@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""Accuracy-against-cost chart of an smap sweep (docs/BENCH.md).
+
+Reads a runs.jsonl written by `smap bench` or `smap bench merge` (one run record per
+line, objective ratios filled in) and draws, as bench.png and bench.svg in the output
+folder, two panels over the runs with status ok, one point per (dataset, solver) at the
+median over its repetitions:
+
+  left   objective ratio chi2 / chi2(batch) against wall time
+  right  ATE (after rigid alignment to the ground truth) against wall time, for the
+         datasets that have a truth
+
+Log axes; one marker per solver, one colour per dataset.
+"""
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+
+EXIT_BAD_INPUT = 2
+EXIT_NO_MATPLOTLIB = 3
+MARKERS = {"ekf": "o", "iekf": "s", "fej": "^", "batch": "*"}
+
+
+def fail(message, code=EXIT_BAD_INPUT):
+    print(f"plot_bench.py: {message}", file=sys.stderr)
+    sys.exit(code)
+
+
+def finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def read_runs(path):
+    runs = []
+    try:
+        with open(path, encoding="utf-8") as f:
+            for number, line in enumerate(f, 1):
+                if not line.strip():
+                    continue
+                try:
+                    r = json.loads(line)
+                except json.JSONDecodeError as e:
+                    fail(f"{path}:{number}: not JSON: {e}")
+                for key in ("dataset", "solver", "status", "wall_s"):
+                    if key not in r:
+                        fail(f"{path}:{number}: record has no field '{key}'")
+                runs.append(r)
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    return runs
+
+
+def medians(runs):
+    """(dataset, solver) -> dict of medians over the ok runs, in first-seen order."""
+    groups = {}
+    for r in runs:
+        if r["status"] != "ok" or not finite(r.get("wall_s")):
+            continue
+        groups.setdefault((r["dataset"], r["solver"]), []).append(r)
+    out = {}
+    for key, rs in groups.items():
+        def med(field):
+            values = [r[field] for r in rs if finite(r.get(field))]
+            return statistics.median(values) if values else None
+
+        out[key] = {"wall": med("wall_s"), "ratio": med("objective_ratio"), "ate": med("ate_rmse")}
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", help="runs.jsonl of a sweep")
+    parser.add_argument("-o", "--out", required=True, help="output folder")
+    args = parser.parse_args()
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.lines import Line2D
+    except ImportError:
+        fail("matplotlib is not installed (Debian: python3-matplotlib)", EXIT_NO_MATPLOTLIB)
+
+    points = medians(read_runs(args.runs))
+    if not points:
+        fail(f"{args.runs}: no run with status ok")
+    datasets = list(dict.fromkeys(d for d, _ in points))
+    solvers = list(dict.fromkeys(s for _, s in points))
+    cmap = plt.get_cmap("tab20" if len(datasets) > 10 else "tab10")
+    colour = {d: cmap(i % cmap.N) for i, d in enumerate(datasets)}
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6.5))
+    panels = [("ratio", "objective ratio  chi² / chi²(batch)"), ("ate", "ATE after alignment (m)")]
+    for ax, (field, label) in zip(axes, panels):
+        drawn = False
+        for (d, s), m in points.items():
+            if m[field] is None or m["wall"] is None or m[field] <= 0 or m["wall"] <= 0:
+                continue
+            ax.scatter(m["wall"], m[field], marker=MARKERS.get(s, "x"), color=colour[d],
+                       s=90 if s == "batch" else 45, edgecolors="black", linewidths=0.4)
+            drawn = True
+        if drawn:
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        else:
+            ax.text(0.5, 0.5, "no run has this value", ha="center", va="center",
+                    transform=ax.transAxes)
+        ax.set_xlabel("wall time per run (s, median over repetitions)")
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_title("objective against cost")
+    axes[1].set_title("accuracy against the ground truth")
+
+    solver_handles = [Line2D([], [], linestyle="", marker=MARKERS.get(s, "x"), color="grey",
+                             markeredgecolor="black", label=s) for s in solvers]
+    dataset_handles = [Line2D([], [], linestyle="", marker="s", color=colour[d], label=d)
+                       for d in datasets]
+    first = fig.legend(handles=solver_handles, loc="upper left", bbox_to_anchor=(0.80, 0.95),
+                       title="solver", fontsize=8)
+    fig.add_artist(first)
+    fig.legend(handles=dataset_handles, loc="upper left", bbox_to_anchor=(0.80, 0.70),
+               title="dataset", fontsize=7)
+    fig.subplots_adjust(left=0.06, right=0.79, wspace=0.25)
+    os.makedirs(args.out, exist_ok=True)
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(args.out, f"bench.{ext}"), dpi=110)
+
+
+if __name__ == "__main__":
+    main()

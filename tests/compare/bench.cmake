@@ -1,0 +1,14 @@
+# compare/sweep.h (library) and `smap bench` (the CLI, run as a subprocess: in-process sweep
+# against GNU parallel + merge, merge checks, bad arguments); included from
+# tests/compare/CMakeLists.txt.
+smap_add_test_suite(smap_sweep_tests
+  SOURCES
+    sweep_test.cc
+  LIBS smap::sweep)
+
+smap_add_test_suite(smap_bench_cli_tests
+  SOURCES
+    bench_test.cc
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(smap_bench_cli_tests smap)
+target_compile_definitions(smap_bench_cli_tests PRIVATE SMAP_EXECUTABLE="$<TARGET_FILE:smap>")
