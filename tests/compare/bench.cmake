@@ -12,3 +12,10 @@ smap_add_test_suite(smap_bench_cli_tests
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(smap_bench_cli_tests smap)
 target_compile_definitions(smap_bench_cli_tests PRIVATE SMAP_EXECUTABLE="$<TARGET_FILE:smap>")
+
+# The Slurm array path for real (skipped, exit 77, without sbatch or a node that answers).
+add_test(NAME compare.bench_slurm_array
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bench_slurm_test.sh $<TARGET_FILE:smap>
+                 ${PROJECT_SOURCE_DIR}/bench/slurm/smap-bench.sbatch
+                 ${CMAKE_CURRENT_BINARY_DIR}/bench_slurm_test)
+set_tests_properties(compare.bench_slurm_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
