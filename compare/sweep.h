@@ -54,7 +54,7 @@ struct SweepOptions {
   /// Filters on a graph whose full state has more entries than this are skipped (recorded
   /// with the reason): the covariance is n² memory and a loop closure O(n²) time (eq. 16),
   /// so the largest shared graphs would take hours. 0: no budget.
-  std::size_t max_filter_states = 3000;
+  std::size_t max_filter_states = 6000;
   /// Solver options; the batch start is chosen per graph as `smap solve --init auto`
   /// (rotation-first in 2-D, the file's values in 3-D). Covariances are not computed.
   RunOptions run;

@@ -39,7 +39,7 @@ constexpr const char* kManifestFormat = "smap-bench-jobs/1";
 /// Options shared by the sweep and a single run: they decide what a run computes, so the
 /// emitted commands repeat every one of them.
 struct RunFlags {
-  std::size_t max_filter_states = 3000;
+  std::size_t max_filter_states = 6000;
   int max_iterations = 1000;
   double memory_limit_gb = 0.0;
   bool quiet = false;
