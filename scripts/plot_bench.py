@@ -90,8 +90,13 @@ def main():
         fail(f"{args.runs}: no run with status ok")
     datasets = list(dict.fromkeys(d for d, _ in points))
     solvers = list(dict.fromkeys(s for _, s in points))
-    cmap = plt.get_cmap("tab20" if len(datasets) > 10 else "tab10")
-    colour = {d: cmap(i % cmap.N) for i, d in enumerate(datasets)}
+    # Up to 10 datasets: tab10; up to 60: tab20, tab20b, tab20c one after the other, so that
+    # no two datasets share a colour.
+    if len(datasets) <= 10:
+        palette = [plt.get_cmap("tab10")(i) for i in range(10)]
+    else:
+        palette = [plt.get_cmap(m)(i) for m in ("tab20", "tab20b", "tab20c") for i in range(20)]
+    colour = {d: palette[i % len(palette)] for i, d in enumerate(datasets)}
 
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.5))
     panels = [("ratio", "objective ratio  chi² / chi²(batch)"), ("ate", "ATE after alignment (m)")]
