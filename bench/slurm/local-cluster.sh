@@ -45,7 +45,7 @@ munge -n | unmunge > /dev/null
 mkdir -p /etc/slurm /var/spool/slurmctld /var/spool/slurmd /var/log/slurm
 cat > /etc/slurm/slurm.conf <<CONF
 # Written by smap's bench/slurm/local-cluster.sh: one node, this host.
-ClusterName=local
+ClusterName=smaplocal
 SlurmctldHost=${host}(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
