@@ -23,5 +23,6 @@ void register_simulate(CLI::App& app, Action& action);
 void register_paper_claims(CLI::App& app, Action& action);
 void register_paper_figures(CLI::App& app, Action& action);
 void register_check_jacobians(CLI::App& app, Action& action);
+void register_bench(CLI::App& app, Action& action);
 
 }  // namespace smap::cli
