@@ -168,9 +168,11 @@ ds::Graph landmark_graph(unsigned seed, bool with_loop_closure) {
   std::vector<bool> seen(marks.size(), false);
   g::Pose2d x = g::Pose2d::Zero();
   g::Pose2d x_prev = x;
+  std::vector<g::Pose2d> truth{x};
   add_pose(graph, 0, x);
   for (int k = 1; k <= 16; ++k) {
     x = g::compose(x, g::Pose2d(0.7, 0.0, 0.02 * std::sin(k)));
+    truth.push_back(x);
     add_pose(graph, k, g::Pose2d::Zero());
     add_edge(graph, ds::EdgeKind::kRelativePose2, {k - 1, k}, measure(x_prev, x, omega, rng),
              omega);
@@ -189,8 +191,7 @@ ds::Graph landmark_graph(unsigned seed, bool with_loop_closure) {
     }
   }
   if (with_loop_closure) {
-    add_edge(graph, ds::EdgeKind::kRelativePose2, {2, 16},
-             g::tail_to_tail(g::Pose2d(graph.nodes()[2].value), x), omega);
+    add_edge(graph, ds::EdgeKind::kRelativePose2, {2, 16}, g::tail_to_tail(truth[2], x), omega);
   }
   return graph;
 }
