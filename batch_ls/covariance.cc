@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -14,6 +15,16 @@
 namespace smap::batch_ls {
 
 namespace {
+
+// Below this reciprocal condition number of JᵀJ (CHOLMOD's estimate) the marginal
+// covariances would carry fewer than two correct digits: reported as rank deficiency.
+constexpr double kMinInformationRcond = 1e-14;
+
+std::string short_number(double x) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g", x);
+  return buffer;
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -204,12 +215,40 @@ void cholmod_covariances(BatchProblem& problem, const CovarianceOptions& options
   L = cholmod_analyze(&A, c);
   if (L == nullptr) throw std::runtime_error("covariance: CHOLMOD analysis failed");
   cholmod_factorize(&A, L, c);
+  // The node a column of JᵀJ belongs to: offsets[k] <= column < offsets[k + 1].
+  const auto node_of = [&](std::size_t column) {
+    const auto k = static_cast<std::size_t>(
+        std::upper_bound(offsets.begin(), offsets.end(), static_cast<Eigen::Index>(column)) -
+        offsets.begin() - 1);
+    const datasets::Node& node = problem.graph().nodes()[problem.free_nodes()[k]];
+    std::string s = "node " + std::to_string(node.id) + " (" + datasets::to_string(node.kind) +
+                    ", tangent coordinate " + std::to_string(column - offsets[k]) + ")";
+    if (node.line != 0) s += " at line " + std::to_string(node.line);
+    return s;
+  };
   if (c->status == CHOLMOD_NOT_POSDEF || L->minor < L->n) {
-    throw std::runtime_error("covariance: the information matrix JᵀJ is singular (column " +
-                             std::to_string(L->minor) + " of " + std::to_string(n) +
-                             "): the gauge is not fixed or a node is not observable");
+    // L->minor counts columns of the permuted matrix; Perm maps them back.
+    const std::size_t minor = L->minor;
+    const std::size_t column =
+        L->Perm != nullptr ? static_cast<std::size_t>(static_cast<const int*>(L->Perm)[minor])
+                           : minor;
+    throw std::runtime_error(
+        "covariance: rank-deficient problem: the information matrix JᵀJ is "
+        "singular at column " +
+        std::to_string(column) + " of " + std::to_string(n) + ", " + node_of(column) +
+        ": the gauge is not fixed or that node is not observable");
   }
   if (c->status < CHOLMOD_OK) throw std::runtime_error("covariance: CHOLMOD factorisation failed");
+  // A pivot that is positive but negligible (a rank deficiency under round-off) passes
+  // CHOLMOD: bound the reciprocal condition number (min/max diagonal of L, squared).
+  const double rcond = cholmod_rcond(L, c);
+  if (!(rcond > kMinInformationRcond)) {
+    throw std::runtime_error(
+        "covariance: rank-deficient problem: the information matrix JᵀJ is numerically "
+        "singular (reciprocal condition number " +
+        short_number(rcond) + ", below " + short_number(kMinInformationRcond) +
+        "): the gauge is not fixed or a node is not observable");
+  }
   out->factor_seconds = since(start);
 
   // Columns of the inverse needed, and the two costs (in multiply-adds).

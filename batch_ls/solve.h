@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,20 @@ struct BatchOptions {
   bool trace_chi2 = true;
   /// Called after every iteration with its record (from the solving thread).
   std::function<void(const IterationRecord&)> progress;
+  /// Polled after every iteration (a ceres::IterationCallback); when it returns true
+  /// Ceres stops (SOLVER_ABORT) and solve() throws Cancelled.
+  std::function<bool()> cancel;
+};
+
+/// Thrown by solve() when BatchOptions::cancel asked it to stop.
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled(int iterations, const std::string& what)
+      : std::runtime_error(what), iterations_(iterations) {}
+  int iterations() const { return iterations_; }
+
+ private:
+  int iterations_;
 };
 
 struct BatchResult {
@@ -102,9 +117,25 @@ struct BatchResult {
   std::vector<IterationRecord> trace;
 };
 
+/// Throws std::invalid_argument naming the node (id, line) or edge (index, line) whose
+/// value, measurement or information holds a NaN or an infinity (the readers refuse
+/// such files; a graph built in code is checked here).
+void check_finite(const datasets::Graph& graph);
+
+/// Throws std::invalid_argument when a node the problem estimates (neither held for the
+/// gauge nor fixed) is touched by fewer measurement rows than it has unknowns — e.g. a
+/// pose seen only through one 2-D point observation (2 rows, 3 unknowns): JᵀJ is then
+/// singular whatever the values, the minimiser is not unique. A necessary condition
+/// only; a rank deficiency it misses is reported by marginal_covariances().
+void check_determined(const datasets::Graph& graph, const Gauge& gauge);
+
 /// Minimises the graph's objective from the chosen start. Throws std::invalid_argument
-/// on a graph it cannot pose (bad information, unanchorable component, wrong-sized
-/// start), std::runtime_error when Ceres fails to set up.
+/// on a graph it cannot pose (a non-finite number (check_finite), bad information, an
+/// unanchorable component, an under-determined node (check_determined), a wrong-sized
+/// or non-finite start), std::runtime_error when Ceres fails to set up, std::domain_error
+/// when Ceres fails (e.g. the cost at the start is not finite: naming the first edge
+/// whose cost is not, and the iteration), Cancelled when options.cancel stopped it.
+/// Hitting the iteration cap is not an error: BatchResult::converged is false.
 BatchResult solve(const datasets::Graph& graph, const BatchOptions& options = {});
 
 /// Marginal covariances at `estimate` (normally BatchResult::estimate), on the problem

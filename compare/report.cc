@@ -15,6 +15,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "datasets/io.h"
+
 namespace smap::compare {
 
 namespace {
@@ -214,28 +216,7 @@ json to_json(const ComparisonReport& report) {
 }
 
 void write_file_atomically(const std::string& path, const std::string& content) {
-  const fs::path target(path);
-  const fs::path temp = target.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
-    }
-    out << content;
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(temp, ignored);
-      throw std::runtime_error("cannot write " + path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(temp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
-    throw std::runtime_error("cannot write " + path + ": " + ec.message());
-  }
+  datasets::write_text_file(path, content);
 }
 
 void write_json(const ComparisonReport& report, const std::string& path) {

@@ -32,22 +32,35 @@ stochastic_map::Solver filter_solver(SolverName solver) {
 }
 
 void fill_filter(const datasets::Graph& graph, stochastic_map::DriverResult& result,
-                 const RunOptions& options, SolverRun& run) {
+                 const RunOptions& run_options, const stochastic_map::DriverOptions& filter,
+                 SolverRun& run) {
   run.estimate = result.estimate;
   run.kept = result.kept;
-  if (options.covariances) {
+  if (run_options.covariances) {
     run.covariances.assign(graph.num_nodes(), Covariance());
     for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
       if (result.kept[i]) run.covariances[i] = result.marginal_covariance(i);
     }
   }
-  run.details["mode"] = stochastic_map::to_string(options.filter.mode);
+  run.details["mode"] = stochastic_map::to_string(filter.mode);
   run.details["accepted"] = result.accepted;
   run.details["rejected"] = result.rejected;
   run.details["skipped"] = result.skipped;
   run.details["roots"] = result.roots;
   run.details["state_size"] = result.state_size;
   run.details["covariance_bytes"] = result.covariance_bytes;
+  if (filter.solver == stochastic_map::Solver::kIekf) {
+    // Updates that stopped at the iteration cap without converging: never silent.
+    const stochastic_map::UnconvergedUpdates& u = result.unconverged;
+    run.details["iekf_max_iterations"] = filter.iekf_max_iterations;
+    run.details["iekf_unconverged"] = u.count;
+    if (u.count > 0) {
+      run.details["iekf_worst_edge"] = u.worst_edge;
+      run.details["iekf_worst_line"] = u.worst_line;
+      run.details["iekf_worst_step"] = u.worst_step;
+      run.details["iekf_worst_last_step"] = u.worst_last_step;
+    }
+  }
   run.steps.reserve(result.steps.size());
   std::size_t step = 0;
   for (const stochastic_map::StepRecord& s : result.steps) {
@@ -69,6 +82,7 @@ void fill_batch(const datasets::Graph& graph, const batch_ls::BatchResult& resul
   run.estimate = result.estimate;
   run.details["initial_guess"] = batch_ls::to_string(options.batch.initial_guess);
   run.details["initial_chi2"] = result.initial_chi2;
+  run.details["final_chi2"] = result.final_chi2;
   run.details["iterations"] = result.iterations;
   run.details["converged"] = result.converged;
   run.details["termination"] = result.termination;
@@ -165,7 +179,7 @@ SolverRun run_solver(const datasets::Graph& graph, SolverName solver, const RunO
       };
     }
     out.filter = stochastic_map::run_filter(graph, filter);
-    fill_filter(graph, out.filter, options, run);
+    fill_filter(graph, out.filter, options, filter, run);
   }
   run.wall_time_s = seconds_since(start);
   run.cpu_time_s = process_cpu_seconds() - cpu0;

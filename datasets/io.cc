@@ -1,6 +1,8 @@
 #include "datasets/io.h"
 
 #include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -59,6 +61,22 @@ std::string read_file(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw ParseError(path, 0, "cannot read: is a directory");
   }
+  // A device (/dev/zero, /dev/urandom, a terminal) or a socket has no end a graph file
+  // has: refused before opening it, which could block.
+  struct stat info {};
+  const bool known = ::stat(path.c_str(), &info) == 0;
+  if (known) {
+    if (S_ISCHR(info.st_mode)) {
+      throw ParseError(path, 0, "cannot read: not a regular file (a character device)");
+    }
+    if (S_ISBLK(info.st_mode)) {
+      throw ParseError(path, 0, "cannot read: not a regular file (a block device)");
+    }
+    if (S_ISSOCK(info.st_mode)) {
+      throw ParseError(path, 0, "cannot read: not a regular file (a socket)");
+    }
+  }
+  const bool stream = known && S_ISFIFO(info.st_mode);
   errno = 0;
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
                                                        &std::fclose);
@@ -67,9 +85,30 @@ std::string read_file(const std::string& path) {
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (!ec) text.reserve(static_cast<std::size_t>(size));
   char buffer[1 << 16];
+  // A pipe or FIFO may never end: its lines and its total are bounded.
+  std::size_t line = 1;
+  std::size_t line_start = 0;
   while (true) {
     const std::size_t n = std::fread(buffer, 1, sizeof buffer, file.get());
     text.append(buffer, n);
+    if (stream) {
+      for (std::size_t k = text.size() - n; k < text.size(); ++k) {
+        if (text[k] == '\n') {
+          ++line;
+          line_start = k + 1;
+        }
+      }
+      if (text.size() - line_start > kMaxStreamLineBytes) {
+        throw ParseError(path, line,
+                         "line longer than " + std::to_string(kMaxStreamLineBytes) +
+                             " bytes, the limit for a pipe or FIFO (not a graph file?)");
+      }
+      if (text.size() > kMaxStreamBytes) {
+        throw ParseError(path, 0,
+                         "more than " + std::to_string(kMaxStreamBytes) +
+                             " bytes, the limit for a pipe or FIFO (save it to a file)");
+      }
+    }
     if (n < sizeof buffer) break;
   }
   if (std::ferror(file.get()) != 0) {
@@ -92,6 +131,25 @@ std::string write_target(const std::string& path) {
   }
   throw std::runtime_error("cannot write " + path + ": too many levels of symbolic links");
 }
+
+/// Blocks the termination signals a user sends (SIGINT, SIGTERM, SIGHUP, SIGQUIT) in the
+/// calling thread while alive; one that arrives meanwhile is delivered when the old mask
+/// is restored, after the temporary file is renamed into place or removed.
+class SignalsBlocked {
+ public:
+  SignalsBlocked() {
+    sigset_t set;
+    sigemptyset(&set);
+    for (const int signal : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaddset(&set, signal);
+    ::pthread_sigmask(SIG_BLOCK, &set, &old_);
+  }
+  ~SignalsBlocked() { ::pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+  SignalsBlocked(const SignalsBlocked&) = delete;
+  SignalsBlocked& operator=(const SignalsBlocked&) = delete;
+
+ private:
+  sigset_t old_;
+};
 
 /// Why an existing file of this mode cannot be replaced; nullptr for a regular file.
 const char* not_replaceable(mode_t mode) {
@@ -196,8 +254,10 @@ void write_graph(const Graph& graph, const std::string& path, Format format) {
   if (format == Format::kAuto) {
     format = format_from_name(path) == Format::kToro ? Format::kToro : Format::kG2o;
   }
-  const std::string text = format_graph(graph, format);
+  write_text_file(path, format_graph(graph, format));
+}
 
+void write_text_file(const std::string& path, std::string_view text) {
   // Only a regular file is replaced: renaming over a directory fails, and over a FIFO or a
   // device (/dev/stdout, /dev/null) it would put a plain file in its place.
   const std::string target = write_target(path);
@@ -213,6 +273,7 @@ void write_graph(const Graph& graph, const std::string& path, Format format) {
   // created exclusively; the umask applies to its mode as to any new file, and a file it
   // replaces passes on its permission bits.
   static std::atomic<unsigned> counter{0};
+  const SignalsBlocked blocked;  // from here until the temporary file is renamed or removed
   std::string temp;
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {

@@ -42,9 +42,16 @@ struct ReadReport {
   bool initial_from_edges = false;  ///< some nodes had no vertex line (spanning-tree guess)
 };
 
-/// Reads a graph file; throws ParseError (file, line, problem) on any bad input.
+/// Reads a graph file; throws ParseError (file, line, problem) on any bad input. A
+/// character or block device or a socket is refused before reading ("not a regular
+/// file"); a pipe or FIFO is read in bounded memory: a line longer than kMaxStreamLineBytes
+/// or more than kMaxStreamBytes in all end the read with a ParseError naming the limit.
 Graph read_graph(const std::string& path, const ReadOptions& options = {},
                  ReadReport* report = nullptr);
+/// Longest line read from a pipe or FIFO (64 MiB: 6 times a line of 10^6 FIX ids).
+inline constexpr std::size_t kMaxStreamLineBytes = std::size_t{64} << 20;
+/// Most bytes read from a pipe or FIFO (4 GiB, 40 times a 10^6-pose g2o file).
+inline constexpr std::size_t kMaxStreamBytes = std::size_t{4} << 30;
 /// Parses text already in memory; `name` is used in error messages.
 Graph parse_graph(std::string_view text, const std::string& name, const ReadOptions& options,
                   ReadReport* report = nullptr);
@@ -57,6 +64,13 @@ Graph parse_graph(std::string_view text, const std::string& name, const ReadOpti
 /// kAuto: TORO for a .graph path, g2o otherwise. Throws std::invalid_argument for kIsam
 /// and for what the format cannot carry (datasets/g2o.h, datasets/toro.h).
 void write_graph(const Graph& graph, const std::string& path, Format format = Format::kG2o);
+/// Writes `text` to `path` as write_graph does: a temporary file `PATH.tmp.PID.N` beside
+/// it, written, synced and renamed into place; links followed, permission bits kept,
+/// non-regular targets refused. SIGINT, SIGTERM, SIGHUP and SIGQUIT are blocked in the
+/// calling thread from the creation of the temporary file until it is renamed or
+/// removed, so a termination signal never leaves it behind (only SIGKILL or a crash
+/// can). Throws std::runtime_error("cannot write PATH: reason").
+void write_text_file(const std::string& path, std::string_view text);
 /// The text write_graph writes (kAuto: g2o).
 std::string format_graph(const Graph& graph, Format format = Format::kG2o);
 

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -103,8 +104,33 @@ std::string edge_text(const ds::Graph& graph, std::size_t e) {
   for (const ds::NodeId id : edge.nodes) s += " " + std::to_string(id);
   s += ")";
   if (edge.line != 0) s += " at line " + std::to_string(edge.line);
-  if (!graph.source().empty()) s = graph.source() + ": " + s;
   return s;
+}
+
+std::string node_text(const ds::Graph& graph, std::size_t i) {
+  const ds::Node& node = graph.nodes()[i];
+  std::string s = "node " + std::to_string(node.id) + " (" + ds::to_string(node.kind) + ")";
+  if (node.line != 0) s += " at line " + std::to_string(node.line);
+  return s;
+}
+
+std::string with_source(const ds::Graph& graph, const std::string& what) {
+  return graph.source().empty() ? what : graph.source() + ": " + what;
+}
+
+// The first non-finite number of v, as "NaN in entry 2" / "+inf in entry (1, 0)".
+template <typename V>
+std::optional<std::string> non_finite(const V& v) {
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    const double x = v.data()[k];
+    if (!std::isfinite(x)) {
+      const std::string entry = v.cols() == 1 ? std::to_string(k)
+                                              : "(" + std::to_string(k % v.rows()) + ", " +
+                                                    std::to_string(k / v.rows()) + ")";
+      return std::string(std::isnan(x) ? "NaN" : (x > 0 ? "+inf" : "-inf")) + " in entry " + entry;
+    }
+  }
+  return std::nullopt;
 }
 
 // C(v) = Ω⁻¹ (0 for an exact edge).
@@ -115,8 +141,7 @@ Matrix noise_of(const ds::Graph& graph, std::size_t e) {
   const Matrix omega = edge.information;
   const Eigen::LLT<Matrix> llt(0.5 * (omega + omega.transpose()));
   if (llt.info() != Eigen::Success) {
-    throw std::invalid_argument(edge_text(graph, e) +
-                                ": information matrix is not positive definite");
+    throw std::invalid_argument("information matrix is not positive definite");
   }
   return llt.solve(Matrix::Identity(m, m));
 }
@@ -149,7 +174,7 @@ Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
     case ds::EdgeKind::kShape:
       if (edge.shape == ds::ShapeKind::kRectangle) {
         if (edge.z.norm() != 0.0) {
-          throw std::invalid_argument(edge_text(graph, e) + ": a rectangle needs z = 0");
+          throw std::invalid_argument("a rectangle needs z = 0");
         }
         return rectangle(n[0], n[1], n[2], n[3], noise);
       }
@@ -159,7 +184,7 @@ Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
     case ds::EdgeKind::kPosePoint3:
       return pose_point(n[0], n[1], point3_from(edge.z), noise);
   }
-  throw std::invalid_argument(edge_text(graph, e) + ": the filter has no model for it");
+  throw std::invalid_argument("the filter has no model for it");
 }
 
 // Mean and covariance of a node from a prior edge on it (Case I-a): x = z ⊕ r for a
@@ -194,6 +219,12 @@ class Run {
   void root(std::size_t node);
   void create(std::size_t node, std::size_t e);
   void constrain(std::size_t e);
+  // Case I-b, after checking that the composed value is finite (a numerical failure:
+  // the inputs were checked, so an overflow is the run's own).
+  void add_created(ds::NodeId id, const NewEntry& entry);
+  // Runs one step, rethrowing its error with the step number and where it is.
+  template <typename Step>
+  void step(const std::string& where, Step&& body);
   void record(StepKind kind, std::size_t index, const UpdateReport* report = nullptr);
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
   ds::NodeId id(std::size_t node) const { return graph_.nodes()[node].id; }
@@ -237,11 +268,43 @@ void Run::record(StepKind kind, std::size_t index, const UpdateReport* report) {
   }
 }
 
+void Run::add_created(ds::NodeId id, const NewEntry& entry) {
+  std::vector<const Value*> parents;
+  for (const ds::NodeId p : entry.parents) parents.push_back(&result_.map.mean(p));
+  Value x;
+  entry.g(parents, &x, nullptr, nullptr);
+  if (const auto bad = non_finite(x)) {
+    throw std::domain_error("the composed estimate of node " + std::to_string(id) +
+                            " is not finite (" + *bad + "): the estimate overflowed");
+  }
+  result_.map.add_object(id, entry);
+}
+
+template <typename Step>
+void Run::step(const std::string& where, Step&& body) {
+  if (options_.cancel && options_.cancel()) {
+    throw Cancelled(steps_done_,
+                    with_source(graph_, "run cancelled after " + std::to_string(steps_done_) +
+                                            " of " + std::to_string(steps_total_) + " steps"));
+  }
+  const std::string at = [&] {
+    return with_source(graph_, "step " + std::to_string(steps_done_ + 1) + " of " +
+                                   std::to_string(steps_total_) + ", " + where + ": ");
+  }();
+  try {
+    body();
+  } catch (const std::domain_error& error) {
+    throw std::domain_error(at + error.what());
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(at + error.what());
+  }
+}
+
 void Run::root(std::size_t node) {
   const ds::Node& n = graph_.nodes()[node];
   if (!is_supported(n.kind)) {
-    throw std::invalid_argument("node " + std::to_string(n.id) + ": the filter holds no " +
-                                ds::to_string(n.kind) + " entries");
+    throw std::invalid_argument(std::string("the filter holds no ") + ds::to_string(n.kind) +
+                                " entries");
   }
   if (options_.mode == Mode::kSlam && ds::is_pose(n.kind)) {
     if (robot_) {
@@ -266,15 +329,15 @@ void Run::create(std::size_t node, std::size_t e) {
   const ds::Edge& edge = graph_.edges()[e];
   const ds::Node& n = graph_.nodes()[node];
   if (!is_supported(n.kind)) {
-    throw std::invalid_argument("node " + std::to_string(n.id) + ": the filter holds no " +
-                                ds::to_string(n.kind) + " entries");
+    throw std::invalid_argument(std::string("the filter holds no ") + ds::to_string(n.kind) +
+                                " entries");
   }
   const Matrix noise = noise_of(graph_, e);
   const bool second = edge.nodes[1] == n.id;  // the new node is the edge's second node
   const ds::NodeId other = second ? edge.nodes[0] : edge.nodes[1];
   if (!result_.map.contains(other)) {
-    throw std::invalid_argument(edge_text(graph_, e) + " creates node " + std::to_string(n.id) +
-                                " from node " + std::to_string(other) +
+    throw std::invalid_argument("it creates node " + std::to_string(n.id) + " from node " +
+                                std::to_string(other) +
                                 ", which is no longer in the map (slam mode keeps only the "
                                 "current pose)");
   }
@@ -287,21 +350,26 @@ void Run::create(std::size_t node, std::size_t e) {
       result_.estimate[*robot_] = result_.map.mean(other);
       const Motion motion = three_d ? odometry(pose3_from(edge.z), noise, !second)
                                     : odometry(pose_of(edge.z), noise, !second);
+      Value moved;
+      motion.f(result_.map.mean(other), &moved, nullptr, nullptr);
+      if (const auto bad = non_finite(moved)) {
+        throw std::domain_error("the moved pose is not finite (" + *bad +
+                                "): the estimate overflowed");
+      }
       result_.map.move(other, motion, update_.linearization);
       result_.map.rename(other, n.id);
       robot_ = node;
       record(StepKind::kMove, e);
       return;
     }
-    result_.map.add_object(n.id,
-                           three_d ? relative_pose_entry(other, pose3_from(edge.z), noise, !second)
-                                   : relative_pose_entry(other, pose_of(edge.z), noise, !second));
+    add_created(n.id, three_d ? relative_pose_entry(other, pose3_from(edge.z), noise, !second)
+                              : relative_pose_entry(other, pose_of(edge.z), noise, !second));
   } else if (edge.kind == ds::EdgeKind::kPosePoint2) {
-    result_.map.add_object(n.id, compounded_point(other, point_of(edge.z), noise));
+    add_created(n.id, compounded_point(other, point_of(edge.z), noise));
   } else if (edge.kind == ds::EdgeKind::kPosePoint3) {
-    result_.map.add_object(n.id, compounded_point(other, point3_from(edge.z), noise));
+    add_created(n.id, compounded_point(other, point3_from(edge.z), noise));
   } else {
-    throw std::invalid_argument(edge_text(graph_, e) + ": cannot create a node from it");
+    throw std::invalid_argument("cannot create a node from it");
   }
   record(StepKind::kCreate, e);
 }
@@ -317,18 +385,34 @@ void Run::constrain(std::size_t e) {
     }
   }
   const Constraint c = constraint_of(graph_, e);
-  UpdateReport report;
-  try {
-    report = result_.map.constrain(c, update_);
-  } catch (const std::domain_error& error) {
-    throw std::domain_error(edge_text(graph_, e) + ": " + error.what());
-  } catch (const std::invalid_argument& error) {
-    throw std::invalid_argument(edge_text(graph_, e) + ": " + error.what());
+  {
+    // The inputs are finite (check_finite), so a non-finite residual here is the
+    // estimate having overflowed earlier in the run: a numerical failure, not bad data.
+    std::vector<const Value*> x;
+    for (const ds::NodeId id : edge.nodes) x.push_back(&result_.map.mean(id));
+    Vector r(c.rows);
+    c.r(x, &r, nullptr);
+    if (const auto bad = non_finite(r)) {
+      throw std::domain_error("the residual at the current estimate is not finite (" + *bad +
+                              "): the estimate diverged");
+    }
   }
+  const UpdateReport report = result_.map.constrain(c, update_);
   if (report.accepted) {
     ++result_.accepted;
   } else {
     ++result_.rejected;
+  }
+  if (options_.solver == Solver::kIekf && report.iterations >= update_.max_iterations &&
+      report.last_step > update_.step_tolerance) {
+    UnconvergedUpdates& u = result_.unconverged;
+    if (u.count == 0 || report.last_step > u.worst_last_step) {
+      u.worst_edge = e;
+      u.worst_step = steps_done_ + 1;
+      u.worst_line = edge.line;
+      u.worst_last_step = report.last_step;
+    }
+    ++u.count;
   }
   record(StepKind::kUpdate, e, &report);
 }
@@ -393,13 +477,13 @@ DriverResult Run::run() {
   }
   std::size_t next = 0;
   for (const std::size_t node : arrival.node_order) {
-    if (!arrival.creator[node]) root(node);
+    if (!arrival.creator[node]) step(node_text(graph_, node), [&] { root(node); });
     for (; next < arrival.edge_order.size() && arrives[arrival.edge_order[next]] == node; ++next) {
       const std::size_t e = arrival.edge_order[next];
       if (arrival.is_creator[e]) {
-        create(node, e);
+        step(edge_text(graph_, e), [&] { create(node, e); });
       } else {
-        constrain(e);
+        step(edge_text(graph_, e), [&] { constrain(e); });
       }
     }
   }
@@ -423,6 +507,26 @@ DriverResult Run::run() {
 
 }  // namespace
 
+void check_finite(const ds::Graph& graph) {
+  for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
+    if (const auto bad = non_finite(graph.nodes()[i].value)) {
+      throw std::invalid_argument(with_source(
+          graph, node_text(graph, i) + ": initial estimate is not finite (" + *bad + ")"));
+    }
+  }
+  for (std::size_t e = 0; e < graph.num_edges(); ++e) {
+    const ds::Edge& edge = graph.edges()[e];
+    if (const auto bad = non_finite(edge.z)) {
+      throw std::invalid_argument(
+          with_source(graph, edge_text(graph, e) + ": measurement is not finite (" + *bad + ")"));
+    }
+    if (const auto bad = non_finite(edge.information)) {
+      throw std::invalid_argument(with_source(
+          graph, edge_text(graph, e) + ": information matrix is not finite (" + *bad + ")"));
+    }
+  }
+}
+
 DriverResult run_filter(const ds::Graph& graph, const DriverOptions& options) {
   if (options.iekf_max_iterations < 1) {
     throw std::invalid_argument("run_filter: iekf_max_iterations must be at least 1");
@@ -430,6 +534,7 @@ DriverResult run_filter(const ds::Graph& graph, const DriverOptions& options) {
   if (!(options.gate_probability >= 0.0 && options.gate_probability < 1.0)) {
     throw std::invalid_argument("run_filter: gate_probability must be in [0, 1)");
   }
+  check_finite(graph);
   return Run(graph, options).run();
 }
 

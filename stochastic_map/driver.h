@@ -83,6 +83,30 @@ struct DriverOptions {
   /// library itself never prints.
   std::function<void(const Progress&)> progress;
   double progress_interval_seconds = 1.0;
+  /// Polled before every step; when it returns true the run stops and throws Cancelled
+  /// (e.g. a flag that a SIGINT handler sets). Must be cheap: it is called n + m times.
+  std::function<bool()> cancel;
+};
+
+/// Thrown by run_filter when DriverOptions::cancel asked it to stop.
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled(std::size_t steps_done, const std::string& what)
+      : std::runtime_error(what), steps_done_(steps_done) {}
+  std::size_t steps_done() const { return steps_done_; }
+
+ private:
+  std::size_t steps_done_;
+};
+
+/// Iterated-EKF updates that stopped at iekf_max_iterations with a last step
+/// |x̂_{i+1} − x̂_i|∞ still above iekf_tolerance (§4.2.3): not converged, but applied.
+struct UnconvergedUpdates {
+  std::size_t count = 0;
+  std::size_t worst_edge = 0;    ///< edge index of the one with the largest last step
+  std::size_t worst_step = 0;    ///< its step number (index into DriverResult::steps)
+  std::size_t worst_line = 0;    ///< its edge's line in the file (0 if none)
+  double worst_last_step = 0.0;  ///< its last step size
 };
 
 /// Thrown before anything is allocated when the covariance would not fit.
@@ -113,7 +137,10 @@ class DriverResult {
   double seconds = 0.0;        ///< wall time of the run
   std::size_t state_size = 0;  ///< final state dimension
   std::size_t covariance_bytes = 0;  ///< bytes of the packed covariance, 8·n(n+1)/2
-  StochasticMap map;                 ///< the final map (entry id = graph node id)
+  /// IEKF only: updates that hit the iteration cap without converging (never silent:
+  /// the command line prints a warning and the report carries the count).
+  UnconvergedUpdates unconverged;
+  StochasticMap map;  ///< the final map (entry id = graph node id)
 
   /// Marginal covariance of a kept node (tangent order as the node kind); throws
   /// std::out_of_range when the node is not kept.
@@ -132,9 +159,18 @@ std::size_t covariance_bytes(std::size_t dimension);
 /// MemAvailable of /proc/meminfo in bytes, or nullopt where it cannot be read.
 std::optional<std::size_t> available_memory_bytes();
 
-/// Runs the filter over the graph. Throws InsufficientMemory (before allocating) when
-/// the covariance does not fit, std::invalid_argument on edges it cannot model (naming
-/// the edge and its line), and whatever the map throws on bad data.
+/// Throws std::invalid_argument naming the node (id, line) or edge (index, line) whose
+/// initial estimate, measurement or information holds a NaN or an infinity. The readers
+/// refuse such files; a graph built in code reaches the solvers unchecked otherwise.
+void check_finite(const datasets::Graph& graph);
+
+/// Runs the filter over the graph. Checks it first (check_finite, before any work) and
+/// throws InsufficientMemory (before allocating) when the covariance does not fit. A
+/// failing step throws with the step number, the edge (index, kinds and ids, line) and
+/// the problem: std::invalid_argument on edges it cannot model, std::domain_error on a
+/// numerical failure during the run — an innovation covariance S = H C Hᵀ + C(v) that
+/// is singular or not positive definite, an estimate that overflowed to a non-finite
+/// value. Throws Cancelled when options.cancel returns true.
 DriverResult run_filter(const datasets::Graph& graph, const DriverOptions& options);
 
 }  // namespace smap::stochastic_map

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -175,6 +176,10 @@ void rank_update(double* c, std::size_t n, const double* X, const double* Y) {
 }
 #endif
 
+// Below this estimate of the reciprocal condition number an innovation covariance is
+// treated as singular: S⁻¹ would amplify round-off in the gain by more than 1e14.
+constexpr double kMinInnovationRcond = 1e-14;
+
 // Cholesky factor of an innovation covariance, or a clear error.
 Eigen::LLT<Matrix> factor_innovation(const Matrix& S, const char* what) {
   if (!S.allFinite()) {
@@ -182,17 +187,30 @@ Eigen::LLT<Matrix> factor_innovation(const Matrix& S, const char* what) {
   }
   Eigen::LLT<Matrix> llt(S);
   bool ok = llt.info() == Eigen::Success;
+  double ratio = 0.0;
   if (ok) {
     // LLT succeeds on some matrices that are only semi-definite to round-off; require
-    // a pivot that is not negligible against the diagonal.
+    // a pivot that is not negligible against the diagonal: (min pivot)² / max |S_ii| is
+    // a cheap estimate of the reciprocal condition number of S.
     const double scale = S.diagonal().cwiseAbs().maxCoeff();
     const double min_pivot = llt.matrixLLT().diagonal().minCoeff();
-    ok = min_pivot > 0.0 && min_pivot * min_pivot > 1e-14 * scale;
+    ratio = min_pivot * min_pivot / scale;
+    ok = min_pivot > 0.0 && ratio > kMinInnovationRcond;
   }
   if (!ok) {
+    char detail[96];
+    if (llt.info() == Eigen::Success) {
+      std::snprintf(detail, sizeof detail, "reciprocal condition number %.3g, below %.0e", ratio,
+                    kMinInnovationRcond);
+    } else {
+      std::snprintf(detail, sizeof detail, "Cholesky factorisation failed");
+    }
     throw std::domain_error(std::string(what) +
-                            ": innovation covariance S = H C Hᵀ + C(v) is not positive "
-                            "definite (the constraint does not constrain the entries)");
+                            ": innovation covariance S = H C Hᵀ + C(v) is singular or not "
+                            "positive definite (" +
+                            detail +
+                            "): the constraint's information is too large for what is already "
+                            "known, or it constrains a state known exactly");
   }
   return llt;
 }

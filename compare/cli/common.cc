@@ -1,10 +1,37 @@
 #include "compare/cli/common.h"
 
+#include <signal.h>
+
 #include <cmath>
+#include <csignal>
 #include <iostream>
 #include <stdexcept>
 
 namespace smap::cli {
+
+namespace {
+
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_interrupt(int signal) { g_signal = signal; }
+
+}  // namespace
+
+void install_interrupt_handler() {
+  struct sigaction action {};
+  action.sa_handler = &on_interrupt;
+  sigemptyset(&action.sa_mask);
+  // SA_RESTART: reads and writes in progress go on; SA_RESETHAND: a second signal is
+  // not caught, and ends the process at once as the user expects.
+  action.sa_flags = SA_RESTART | SA_RESETHAND;
+  for (const int signal : {SIGINT, SIGTERM}) ::sigaction(signal, &action, nullptr);
+}
+
+int interrupt_signal() { return g_signal; }
+
+void throw_if_interrupted() {
+  if (g_signal != 0) throw Interrupted();
+}
 
 void GraphInput::add_to(CLI::App& app) {
   app.add_option("--format", format, "Input format: auto, g2o, toro or isam")
@@ -83,6 +110,8 @@ compare::RunOptions SolverFlags::run_options() const {
     throw std::invalid_argument("--memory-limit-gb must be >= 0");
   }
   o.filter.memory_limit_bytes = static_cast<std::size_t>(memory_limit_gb * 1e9);
+  o.filter.cancel = [] { return interrupt_signal() != 0; };
+  o.batch.cancel = [] { return interrupt_signal() != 0; };
 
   if (init == "auto") {
     // Rotation-first reaches the lowest chi² on every 2-D shared dataset, and the same
@@ -122,6 +151,28 @@ compare::RunOptions SolverFlags::run_options() const {
     }
   }
   return o;
+}
+
+void warn_unfinished(const compare::SolverRun& run) {
+  const nlohmann::ordered_json& d = run.details;
+  if (d.contains("iekf_unconverged") && d["iekf_unconverged"].get<std::size_t>() > 0) {
+    std::cerr << "smap: warning: " << run.name << ": " << d["iekf_unconverged"].get<std::size_t>()
+              << " updates stopped at the iteration cap (--iekf-iterations "
+              << d["iekf_max_iterations"].get<int>() << ") without converging; the worst: edge "
+              << d["iekf_worst_edge"].get<std::size_t>();
+    if (d["iekf_worst_line"].get<std::size_t>() != 0) {
+      std::cerr << " at line " << d["iekf_worst_line"].get<std::size_t>();
+    }
+    std::cerr << ", step " << d["iekf_worst_step"].get<std::size_t>() << ", last step "
+              << d["iekf_worst_last_step"].get<double>() << '\n';
+  }
+  if (d.contains("converged") && !d["converged"].get<bool>()) {
+    std::cerr << "smap: warning: " << run.name << ": no convergence after "
+              << d["iterations"].get<int>() << " iterations ("
+              << d["termination"].get<std::string>() << "), final chi2 "
+              << d["final_chi2"].get<double>()
+              << ": raise --max-iterations or try --init rotation-first\n";
+  }
 }
 
 void ProgressPrinter::operator()(const std::string& line) {

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <stdexcept>
 #include <string>
 
 #include "compare/runner.h"
@@ -38,9 +39,30 @@ struct SolverFlags {
   bool quiet = false;
 
   void add_to(CLI::App& app);
-  /// Options for compare::run_solver; throws std::invalid_argument on a bad value.
+  /// Options for compare::run_solver, polling interrupt_signal(); throws
+  /// std::invalid_argument on a bad value.
   compare::RunOptions run_options() const;
 };
+
+/// SIGINT and SIGTERM set a flag and nothing else (async-signal-safe); the solvers poll
+/// it (DriverOptions::cancel, BatchOptions::cancel, set by SolverFlags::run_options) and
+/// stop, and the command exits 128 + signal ("smap: interrupted", 130 for SIGINT) without
+/// writing its outputs. The handler is installed once (SA_RESETHAND: a second signal
+/// kills at once, the writers keep it blocked while a file is renamed into place).
+void install_interrupt_handler();
+/// The signal received since install_interrupt_handler(), 0 if none.
+int interrupt_signal();
+/// Thrown by throw_if_interrupted() once a signal arrived.
+class Interrupted : public std::runtime_error {
+ public:
+  Interrupted() : std::runtime_error("interrupted") {}
+};
+/// Before each output a command writes: stop there if a signal arrived.
+void throw_if_interrupted();
+
+/// Warning lines on stderr for what a run did not finish: IEKF updates stopped at the
+/// iteration cap, a batch solve that did not converge (from SolverRun::details).
+void warn_unfinished(const compare::SolverRun& run);
 
 /// --init auto: rotation-first for a 2-D graph, the file's values otherwise.
 void resolve_initial_guess(const SolverFlags& flags, const datasets::Graph& graph,

@@ -126,13 +126,16 @@ int run_compare(const CompareCliOptions& o) {
                          : compare::run_solver(graph, compare::SolverName::kEkf, options).estimate;
     }
     runs.push_back(compare::run_solver(graph, s, options));
+    warn_unfinished(runs.back());
   }
+  throw_if_interrupted();
 
   compare::CompareOptions copts;
   copts.align_to_truth = o.align;
   const compare::ComparisonReport report =
       compare::compare_runs(graph, runs, truth ? &*truth : nullptr, copts);
   std::cout << compare::format_table(report);
+  throw_if_interrupted();
 
   std::string report_dir;
   if (!o.out.empty()) {

@@ -1,10 +1,14 @@
 // The `smap` command line: one subcommand per task, errors as one stderr line.
+#include <glog/logging.h>
 #include <CLI/CLI.hpp>
+
+#include <csignal>
 #include <exception>
 #include <iostream>
 #include <new>
 
 #include "compare/cli/command.h"
+#include "compare/cli/common.h"
 #include "datasets/parse_error.h"
 
 int main(int argc, char** argv) {
@@ -26,8 +30,28 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? smap::cli::kExitOk : smap::cli::kExitBadInput;
   }
+  if (!action) return smap::cli::kExitBadInput;
+  // Ceres logs through glog (a failed residual evaluation prints a page on stderr);
+  // what failed reaches the user as the solver's one-line error instead.
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  smap::cli::install_interrupt_handler();
+  // An interrupted run ends in whatever the solver threw when it saw the flag (or in
+  // Interrupted before an output): the signal decides the message and the exit code.
+  const auto interrupted = [] {
+    const int signal = smap::cli::interrupt_signal();
+    std::cerr << (signal == SIGTERM ? "smap: terminated\n" : "smap: interrupted\n");
+    return 128 + signal;
+  };
+  std::exception_ptr error;
   try {
-    return action ? action() : smap::cli::kExitBadInput;
+    const int code = action();
+    return smap::cli::interrupt_signal() != 0 ? interrupted() : code;
+  } catch (...) {
+    error = std::current_exception();
+  }
+  if (smap::cli::interrupt_signal() != 0) return interrupted();
+  try {
+    std::rethrow_exception(error);
   } catch (const smap::datasets::ParseError& e) {
     std::cerr << e.what() << '\n';
     return smap::cli::kExitBadInput;

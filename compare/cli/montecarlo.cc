@@ -66,6 +66,7 @@ int run_montecarlo(const MonteCarloOptions& o) {
     resolve_initial_guess(o.flags, s.graph, options);
     for (std::size_t k = 0; k < solvers.size(); ++k) {
       const compare::SolverRun run = compare::run_solver(s.graph, solvers[k], options);
+      warn_unfinished(run);
       const compare::VsTruth vs = compare::compare_to_truth(s.graph, run, truth);
       Accumulator& a = acc[k];
       std::size_t pose = 0;
@@ -152,6 +153,7 @@ int run_montecarlo(const MonteCarloOptions& o) {
   std::printf(
       "  NEES per node: ε = eᵀ Σ⁻¹ e of the truth under the solver's marginal; "
       "band: mean of N χ²(k) at 95%%\n");
+  throw_if_interrupted();
   if (!o.out.empty()) {
     fs::create_directories(o.out);
     compare::write_file_atomically((fs::path(o.out) / "montecarlo.json").string(),

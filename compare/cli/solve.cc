@@ -52,6 +52,7 @@ int run_solve(const SolveOptions& o) {
   options.progress = printer.callback();
   options.covariances = false;  // `solve` reports estimates; `compare` asks for marginals
   const datasets::Graph graph = o.input.read(o.path);
+  throw_if_interrupted();
   resolve_initial_guess(o.flags, graph, options);
 
   if (solver == compare::SolverName::kBatch && o.flags.init == "ekf") {
@@ -89,18 +90,26 @@ int run_solve(const SolveOptions& o) {
     std::printf("time        %.3f s\n", f.seconds);
   }
   std::printf("peak memory %.1f MB\n", static_cast<double>(run.peak_rss_bytes) / 1e6);
+  std::fflush(stdout);
+  if (solver != compare::SolverName::kBatch) warn_unfinished(run);
+  if (solver == compare::SolverName::kBatch && !extras.batch.converged) {
+    // Not the optimum: a failure, and nothing is written that could pass for it.
+    std::cerr << "smap: the batch solve did not converge: stopped after " << extras.batch.iterations
+              << " iterations (" << extras.batch.termination << "), final chi2 "
+              << extras.batch.final_chi2
+              << "; no output written (raise --max-iterations or try --init rotation-first)\n";
+    return kExitFailure;
+  }
 
+  throw_if_interrupted();
   if (!o.output.empty()) {
     datasets::write_graph(kept_graph(graph, run), o.output, datasets::Format::kG2o);
     std::printf("wrote       %s\n", o.output.c_str());
   }
+  throw_if_interrupted();
   if (!o.tum.empty()) {
     batch_ls::write_tum(o.tum, graph, run.estimate);
     std::printf("wrote       %s\n", o.tum.c_str());
-  }
-  if (solver == compare::SolverName::kBatch && !extras.batch.converged) {
-    std::cerr << "smap: the batch solve stopped without convergence (" << extras.batch.termination
-              << "): raise --max-iterations or try --init rotation-first\n";
   }
   return kExitOk;
 }

@@ -254,6 +254,26 @@ TEST(Solve, StoppingAtTheIterationCapIsReportedAsNotConverged) {
   EXPECT_GT(r.gradient_max_norm, 0.0);
 }
 
+TEST(Solve, CancelStopsCeresAfterTheIterationItReturnsTrueIn) {
+  testing::Simulation s;
+  s.poses = 80;
+  s.loops = 30;
+  s.start_noise = 0.3;
+  const testing::SimulatedGraph sim = testing::simulate(s);
+  BatchOptions options;
+  int polls = 0;
+  options.cancel = [&polls] { return ++polls == 3; };  // after iterations 0, 1, 2
+  try {
+    solve(sim.graph, options);
+    FAIL() << "no exception";
+  } catch (const Cancelled& e) {
+    EXPECT_EQ(e.iterations(), 2);
+    EXPECT_NE(std::string(e.what()).find("cancelled after 2 iterations"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(polls, 3);
+}
+
 TEST(Solve, EveryStartReachesTheSameOptimumOnAnEasyGraph) {
   const testing::SimulatedGraph sim = loopy_graph(3);
   const BatchResult file = solve(sim.graph, tight());

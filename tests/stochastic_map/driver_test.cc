@@ -305,6 +305,29 @@ TEST(Driver, ReportsProgressThroughTheCallbackOnly) {
   EXPECT_TRUE(calls.empty());
 }
 
+TEST(Driver, CancelIsPolledBeforeEveryStepAndStopsTheRun) {
+  const Loop loop = square_loop(4, 7);
+  const DriverResult full = run_filter(loop.graph, {});
+  std::size_t polls = 0;
+  DriverOptions options;
+  options.cancel = [&polls] {
+    ++polls;
+    return false;
+  };
+  run_filter(loop.graph, options);
+  EXPECT_EQ(polls, full.steps.size() + 1);  // one per step: roots, creations, updates
+  // Asked to stop at the 6th poll: five steps were done.
+  polls = 0;
+  options.cancel = [&polls] { return ++polls == 6; };
+  try {
+    run_filter(loop.graph, options);
+    FAIL() << "no exception";
+  } catch (const Cancelled& e) {
+    EXPECT_EQ(e.steps_done(), 5u);
+    EXPECT_NE(std::string(e.what()).find("cancelled after 5 of "), std::string::npos) << e.what();
+  }
+}
+
 TEST(Driver, APriorOnTheFirstNodeSetsItsMeanAndCovariance) {
   Loop loop = square_loop(4, 8);
   Matrix omega(3, 3);

@@ -1,0 +1,210 @@
+// Interrupting smap: SIGINT or SIGTERM during a solve stops the solver at its next poll,
+// writes no output, leaves no temporary file and exits 128 + signal with one line; a
+// termination signal during write_graph waits for the rename, so the target is the
+// complete new file and no PATH.tmp.* is left. The signal is sent when the run is seen
+// to be under way (its first progress line, the temporary file appearing), never after
+// a sleep.
+#include <signal.h>
+#include <sys/inotify.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "datasets/io.h"
+#include "support.h"
+
+namespace smap::reliability {
+namespace {
+
+namespace ds = smap::datasets;
+
+/// A pose chain of `poses` poses on a circle with a loop closure from every pose to the
+/// one `back` before it: the EKF's updates are O(n²) each, so it runs for many seconds.
+/// Vertices at x = k, or all at the origin (`at_origin`: a start far from the optimum).
+std::string chain_with_closures(int poses, int back, bool at_origin = false) {
+  std::string text;
+  text.reserve(static_cast<std::size_t>(poses) * 200);
+  char line[256];
+  for (int k = 0; k < poses; ++k) {
+    std::snprintf(line, sizeof line, "VERTEX_SE2 %d %d 0 0\n", k, at_origin ? 0 : k);
+    text += line;
+  }
+  for (int k = 1; k < poses; ++k) {
+    std::snprintf(line, sizeof line, "EDGE_SE2 %d %d 1 0 0 100 0 0 100 0 1000\n", k - 1, k);
+    text += line;
+    if (k >= back) {
+      std::snprintf(line, sizeof line, "EDGE_SE2 %d %d %d 0 0 100 0 0 100 0 1000\n", k - back, k,
+                    back);
+      text += line;
+    }
+  }
+  return text;
+}
+
+/// `smap ARGS` with stderr on a pipe read here: waits for the first stderr line that
+/// contains `marker`, sends `signal`, then collects the rest and the exit status.
+struct Interrupted {
+  int exit_code = -1;
+  int signal = 0;
+  bool saw_marker = false;
+  std::string err;
+};
+
+Interrupted interrupt_smap(const std::vector<std::string>& args, const std::string& marker,
+                           int signal) {
+  Interrupted result;
+  int err_pipe[2];
+  if (::pipe(err_pipe) != 0) {
+    ADD_FAILURE() << "pipe failed";
+    return result;
+  }
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(err_pipe[1], STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, STDOUT_FILENO);
+    ::close(err_pipe[0]);
+    ::close(err_pipe[1]);
+    std::vector<std::string> copies = args;
+    std::vector<char*> argv;
+    std::string program = SMAP_EXECUTABLE;
+    argv.push_back(program.data());
+    for (std::string& a : copies) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  ::close(err_pipe[1]);
+  char buffer[4096];
+  while (true) {
+    const ssize_t n = ::read(err_pipe[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    result.err.append(buffer, static_cast<std::size_t>(n));
+    if (!result.saw_marker && result.err.find(marker) != std::string::npos) {
+      result.saw_marker = true;
+      ::kill(pid, signal);
+    }
+  }
+  ::close(err_pipe[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) result.signal = WTERMSIG(status);
+  return result;
+}
+
+class Interrupt : public TempDir {};
+
+TEST_F(Interrupt, SigintDuringTheFilterExits130WritingNothing) {
+  const std::string graph = write("big.g2o", chain_with_closures(1500, 10));
+  const std::string out = (dir_ / "out.g2o").string();
+  const std::string tum = (dir_ / "out.tum").string();
+  const Interrupted r = interrupt_smap({"solve", graph, "--solver", "ekf", "-o", out, "--tum", tum},
+                                       "smap: ekf: ", SIGINT);
+  ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.signal, 0);
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  ASSERT_GE(r.err.size(), 18u);
+  EXPECT_EQ(r.err.substr(r.err.size() - 18), "smap: interrupted\n") << r.err;
+  EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
+}
+
+TEST_F(Interrupt, SigtermDuringTheFilterExits143WritingNothing) {
+  const std::string graph = write("big.g2o", chain_with_closures(1500, 10));
+  const std::string out = (dir_ / "out.g2o").string();
+  const Interrupted r =
+      interrupt_smap({"solve", graph, "--solver", "iekf", "-o", out}, "smap: iekf: ", SIGTERM);
+  ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.exit_code, 143) << r.err;
+  ASSERT_GE(r.err.size(), 17u);
+  EXPECT_EQ(r.err.substr(r.err.size() - 17), "smap: terminated\n") << r.err;
+  EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
+}
+
+TEST_F(Interrupt, SigintDuringTheBatchSolveExits130WritingNothing) {
+  // Every pose starts at the origin: Ceres needs many iterations, each a second's
+  // fraction on 40 000 poses, and prints the first progress line after a second.
+  const std::string graph = write("big.g2o", chain_with_closures(40000, 50, true));
+  const std::string out = (dir_ / "out.g2o").string();
+  const Interrupted r = interrupt_smap(
+      {"solve", graph, "--solver", "batch", "--init", "file", "-o", out}, "smap: batch: ", SIGINT);
+  ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  ASSERT_GE(r.err.size(), 18u);
+  EXPECT_EQ(r.err.substr(r.err.size() - 18), "smap: interrupted\n") << r.err;
+  EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
+}
+
+/// A pose chain whose g2o text is about `nodes` × 130 bytes.
+ds::Graph long_chain(int nodes) {
+  ds::Graph g;
+  g.reserve(static_cast<std::size_t>(nodes), static_cast<std::size_t>(nodes));
+  for (int k = 0; k < nodes; ++k) {
+    ds::Node n;
+    n.id = k;
+    n.value = ds::NodeValue(3);
+    n.value << 0.1 * k, 0.01 * k, 0.001 * k;
+    g.add_node(n);
+    if (k == 0) continue;
+    ds::Edge e;
+    e.nodes = {k - 1, k};
+    e.z = ds::Measurement(3);
+    e.z << 0.1, 0.01, 0.001;
+    e.information = ds::Information::Identity(3, 3) * 100.0;
+    g.add_edge(e);
+  }
+  return g;
+}
+
+TEST_F(Interrupt, TerminationSignalDuringWriteGraphWaitsForTheRename) {
+  // The child writes a 40 MB graph with the default disposition of SIGTERM (which ends
+  // the process); the parent sends SIGTERM as soon as the temporary file is created.
+  const ds::Graph graph = long_chain(300000);
+  const std::string expected = ds::format_graph(graph);
+  const std::string path = (dir_ / "out.g2o").string();
+  const int watch = ::inotify_init1(IN_CLOEXEC);
+  ASSERT_GE(watch, 0);
+  ASSERT_GE(::inotify_add_watch(watch, dir_.c_str(), IN_CREATE), 0);
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::signal(SIGTERM, SIG_DFL);
+    ds::write_graph(graph, path);
+    ::_exit(0);
+  }
+  bool signalled = false;
+  char buffer[4096];
+  while (!signalled) {
+    const ssize_t n = ::read(watch, buffer, sizeof buffer);
+    if (n <= 0) break;
+    for (ssize_t at = 0; at < n;) {
+      const auto* event = reinterpret_cast<const inotify_event*>(buffer + at);
+      if (event->len > 0 && std::string(event->name).find("out.g2o.tmp.") == 0) {
+        ::kill(pid, SIGTERM);
+        signalled = true;
+      }
+      at += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
+    }
+  }
+  ::close(watch);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  ASSERT_TRUE(signalled);
+  // Killed by the signal once it was unblocked, after the rename: the whole new file.
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  EXPECT_EQ(entries(), std::vector<std::string>{"out.g2o"});
+  EXPECT_TRUE(slurp(path) == expected) << "the target is not the complete new text";
+}
+
+}  // namespace
+}  // namespace smap::reliability
