@@ -315,7 +315,7 @@ TEST(Driver, CancelIsPolledBeforeEveryStepAndStopsTheRun) {
     return false;
   };
   run_filter(loop.graph, options);
-  EXPECT_EQ(polls, full.steps.size() + 1);  // one per step: roots, creations, updates
+  EXPECT_EQ(polls, full.steps.size());  // one per step: roots, creations, updates
   // Asked to stop at the 6th poll: five steps were done.
   polls = 0;
   options.cancel = [&polls] { return ++polls == 6; };
