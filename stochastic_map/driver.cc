@@ -222,9 +222,10 @@ class Run {
   // Case I-b, after checking that the composed value is finite (a numerical failure:
   // the inputs were checked, so an overflow is the run's own).
   void add_created(ds::NodeId id, const NewEntry& entry);
-  // Runs one step, rethrowing its error with the step number and where it is.
-  template <typename Step>
-  void step(const std::string& where, Step&& body);
+  // Runs one step after polling options_.cancel, rethrowing its error with the step
+  // number and where() (the node or edge it is about).
+  template <typename Where, typename Step>
+  void step(const Where& where, const Step& body);
   void record(StepKind kind, std::size_t index, const UpdateReport* report = nullptr);
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
   ds::NodeId id(std::size_t node) const { return graph_.nodes()[node].id; }
@@ -280,23 +281,25 @@ void Run::add_created(ds::NodeId id, const NewEntry& entry) {
   result_.map.add_object(id, entry);
 }
 
-template <typename Step>
-void Run::step(const std::string& where, Step&& body) {
+template <typename Where, typename Step>
+void Run::step(const Where& where, const Step& body) {
   if (options_.cancel && options_.cancel()) {
     throw Cancelled(steps_done_,
                     with_source(graph_, "run cancelled after " + std::to_string(steps_done_) +
                                             " of " + std::to_string(steps_total_) + " steps"));
   }
-  const std::string at = [&] {
-    return with_source(graph_, "step " + std::to_string(steps_done_ + 1) + " of " +
-                                   std::to_string(steps_total_) + ", " + where + ": ");
-  }();
+  const std::size_t number = steps_done_ + 1;
+  // The location is formatted only for an error: a run has millions of steps.
+  const auto at = [&] {
+    return with_source(graph_, "step " + std::to_string(number) + " of " +
+                                   std::to_string(steps_total_) + ", " + where() + ": ");
+  };
   try {
     body();
   } catch (const std::domain_error& error) {
-    throw std::domain_error(at + error.what());
+    throw std::domain_error(at() + error.what());
   } catch (const std::invalid_argument& error) {
-    throw std::invalid_argument(at + error.what());
+    throw std::invalid_argument(at() + error.what());
   }
 }
 
@@ -389,7 +392,7 @@ void Run::constrain(std::size_t e) {
     // The inputs are finite (check_finite), so a non-finite residual here is the
     // estimate having overflowed earlier in the run: a numerical failure, not bad data.
     std::vector<const Value*> x;
-    for (const ds::NodeId id : edge.nodes) x.push_back(&result_.map.mean(id));
+    for (const ds::NodeId id : c.entries) x.push_back(&result_.map.mean(id));
     Vector r(c.rows);
     c.r(x, &r, nullptr);
     if (const auto bad = non_finite(r)) {
@@ -477,13 +480,15 @@ DriverResult Run::run() {
   }
   std::size_t next = 0;
   for (const std::size_t node : arrival.node_order) {
-    if (!arrival.creator[node]) step(node_text(graph_, node), [&] { root(node); });
+    if (!arrival.creator[node]) {
+      step([&] { return node_text(graph_, node); }, [&] { root(node); });
+    }
     for (; next < arrival.edge_order.size() && arrives[arrival.edge_order[next]] == node; ++next) {
       const std::size_t e = arrival.edge_order[next];
       if (arrival.is_creator[e]) {
-        step(edge_text(graph_, e), [&] { create(node, e); });
+        step([&] { return edge_text(graph_, e); }, [&] { create(node, e); });
       } else {
-        step(edge_text(graph_, e), [&] { constrain(e); });
+        step([&] { return edge_text(graph_, e); }, [&] { constrain(e); });
       }
     }
   }

@@ -52,6 +52,7 @@ struct Interrupted {
   int exit_code = -1;
   int signal = 0;
   bool saw_marker = false;
+  std::string out;  ///< stdout: the summary a finished run prints, so empty when it stopped
   std::string err;
 };
 
@@ -59,7 +60,8 @@ Interrupted interrupt_smap(const std::vector<std::string>& args, const std::stri
                            int signal) {
   Interrupted result;
   int err_pipe[2];
-  if (::pipe(err_pipe) != 0) {
+  int out_pipe[2];
+  if (::pipe(err_pipe) != 0 || ::pipe(out_pipe) != 0) {
     ADD_FAILURE() << "pipe failed";
     return result;
   }
@@ -67,10 +69,8 @@ Interrupted interrupt_smap(const std::vector<std::string>& args, const std::stri
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::dup2(err_pipe[1], STDERR_FILENO);
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, STDOUT_FILENO);
-    ::close(err_pipe[0]);
-    ::close(err_pipe[1]);
+    ::dup2(out_pipe[1], STDOUT_FILENO);
+    for (const int fd : {err_pipe[0], err_pipe[1], out_pipe[0], out_pipe[1]}) ::close(fd);
     std::vector<std::string> copies = args;
     std::vector<char*> argv;
     std::string program = SMAP_EXECUTABLE;
@@ -81,6 +81,7 @@ Interrupted interrupt_smap(const std::vector<std::string>& args, const std::stri
     ::_exit(127);
   }
   ::close(err_pipe[1]);
+  ::close(out_pipe[1]);
   char buffer[4096];
   while (true) {
     const ssize_t n = ::read(err_pipe[0], buffer, sizeof buffer);
@@ -93,6 +94,14 @@ Interrupted interrupt_smap(const std::vector<std::string>& args, const std::stri
     }
   }
   ::close(err_pipe[0]);
+  // A few hundred bytes at most (the summary), which fit in the pipe meanwhile.
+  while (true) {
+    const ssize_t n = ::read(out_pipe[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    result.out.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(out_pipe[0]);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
@@ -110,6 +119,7 @@ TEST_F(Interrupt, SigintDuringTheFilterExits130WritingNothing) {
   const Interrupted r = interrupt_smap({"solve", graph, "--solver", "ekf", "-o", out, "--tum", tum},
                                        "smap: ekf: ", SIGINT);
   ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.out, "") << "the solver ran to its end instead of stopping";
   EXPECT_EQ(r.signal, 0);
   EXPECT_EQ(r.exit_code, 130) << r.err;
   ASSERT_GE(r.err.size(), 18u);
@@ -123,6 +133,7 @@ TEST_F(Interrupt, SigtermDuringTheFilterExits143WritingNothing) {
   const Interrupted r =
       interrupt_smap({"solve", graph, "--solver", "iekf", "-o", out}, "smap: iekf: ", SIGTERM);
   ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.out, "") << "the solver ran to its end instead of stopping";
   EXPECT_EQ(r.exit_code, 143) << r.err;
   ASSERT_GE(r.err.size(), 17u);
   EXPECT_EQ(r.err.substr(r.err.size() - 17), "smap: terminated\n") << r.err;
@@ -137,6 +148,7 @@ TEST_F(Interrupt, SigintDuringTheBatchSolveExits130WritingNothing) {
   const Interrupted r = interrupt_smap(
       {"solve", graph, "--solver", "batch", "--init", "file", "-o", out}, "smap: batch: ", SIGINT);
   ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.out, "") << "the solver ran to its end instead of stopping";
   EXPECT_EQ(r.exit_code, 130) << r.err;
   ASSERT_GE(r.err.size(), 18u);
   EXPECT_EQ(r.err.substr(r.err.size() - 18), "smap: interrupted\n") << r.err;
