@@ -20,18 +20,6 @@ constexpr int kPoses = 1000000;
 // the text, the builder's copy of the edges and the graph itself.
 constexpr long kPeakRssBoundKib = 1024L * 1024L;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAddressSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAddressSanitizer = true;
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
-
 class MillionPoses : public TempDir {
  protected:
   /// Writes the graph line by line (the test process never holds the whole text): 10^6

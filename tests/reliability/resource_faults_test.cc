@@ -74,7 +74,9 @@ TEST_F(Resources, CovarianceBeyondAvailableMemoryIsRefusedBeforeAllocating) {
   EXPECT_GE(needed_bytes(r.err), 8 * n * (n + 1) / 2) << r.err;
   EXPECT_NE(r.err.find("more than available memory (MemAvailable) of "), std::string::npos)
       << r.err;
-  EXPECT_LT(r.peak_rss_kib, 1024 * 1024) << "peak RSS " << r.peak_rss_kib << " KiB";
+  if (!kAddressSanitizer) {
+    EXPECT_LT(r.peak_rss_kib, 1024 * 1024) << "peak RSS " << r.peak_rss_kib << " KiB";
+  }
 }
 
 TEST_F(Resources, CharacterDeviceIsRefusedAsNotARegularFile) {
@@ -83,7 +85,7 @@ TEST_F(Resources, CharacterDeviceIsRefusedAsNotARegularFile) {
     EXPECT_EQ(r.exit_code, 2) << device << ": " << r.err;
     EXPECT_EQ(r.err,
               std::string(device) + ": cannot read: not a regular file (a character device)\n");
-    EXPECT_LT(r.peak_rss_kib, 256 * 1024) << device;
+    if (!kAddressSanitizer) EXPECT_LT(r.peak_rss_kib, 256 * 1024) << device;
   }
 }
 
@@ -102,6 +104,13 @@ pid_t feed_forever(const std::string& fifo, const std::string& block) {
   return pid;
 }
 
+/// Opens and closes the FIFO's reading end, so that a writer still blocked in open() (had
+/// smap not read it) goes on and ends on SIGPIPE instead of hanging the test.
+void release_writer(const std::string& fifo) {
+  const int fd = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+  if (fd >= 0) ::close(fd);
+}
+
 int wait_for(pid_t pid) {
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
@@ -114,13 +123,16 @@ TEST_F(Resources, FifoFedZerosForeverEndsAtTheLineLimit) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   const pid_t writer = feed_forever(fifo, std::string(1 << 16, '\0'));
   const Outcome r = run_smap({"info", fifo});
+  release_writer(fifo);
   const int status = wait_for(writer);
   EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGPIPE) << "the writer went on";
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(r.err, fifo + ":1: line longer than " + std::to_string(datasets::kMaxStreamLineBytes) +
                        " bytes, the limit for a pipe or FIFO (not a graph file?)\n");
   // The line limit (64 MiB) and the string's growth: well under 512 MiB.
-  EXPECT_LT(r.peak_rss_kib, 512 * 1024) << "peak RSS " << r.peak_rss_kib << " KiB";
+  if (!kAddressSanitizer) {
+    EXPECT_LT(r.peak_rss_kib, 512 * 1024) << "peak RSS " << r.peak_rss_kib << " KiB";
+  }
 }
 
 TEST_F(Resources, FifoFedLinesForeverNamesTheLineThatIsTooLong) {
@@ -140,6 +152,7 @@ TEST_F(Resources, FifoFedLinesForeverNamesTheLineThatIsTooLong) {
     ::_exit(0);
   }
   const Outcome r = run_smap({"info", fifo});
+  release_writer(fifo);
   wait_for(writer);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(r.err.rfind(fifo + ":4: line longer than ", 0), 0u) << r.err;
@@ -159,6 +172,7 @@ TEST_F(Resources, FifoWithAGraphIsReadAsAFile) {
     ::_exit(ok ? 0 : 1);
   }
   const Outcome r = run_smap({"info", fifo, "--json"});
+  release_writer(fifo);
   const int status = wait_for(writer);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   EXPECT_EQ(r.exit_code, 0) << r.err;

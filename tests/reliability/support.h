@@ -31,6 +31,20 @@ namespace smap::reliability {
 
 namespace fs = std::filesystem;
 
+/// An AddressSanitizer build: its shadow memory and redzones are not smap's, so memory
+/// bounds are printed there but not asserted.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kAddressSanitizer = true;
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
+
 /// The unprivileged user (Debian's `nobody`) that permission tests run as when root.
 inline constexpr uid_t kNobody = 65534;
 /// Exit code of a child that could not become that user (no CAP_SETUID): tests skip.
