@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -93,6 +94,8 @@ struct NonFiniteCase {
   void (*spoil)(ds::Graph&);
   std::vector<std::string> expected;  ///< what the message must name
 };
+
+void PrintTo(const NonFiniteCase& c, std::ostream* os) { *os << c.name; }
 
 class NonFiniteInput : public ::testing::TestWithParam<NonFiniteCase> {};
 
