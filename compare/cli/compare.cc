@@ -86,6 +86,7 @@ int run_compare(const CompareCliOptions& o) {
   options.progress = printer.callback();
 
   datasets::Graph graph;
+  std::optional<datasets::Graph> simulated_truth;  // written with the report (--out)
   std::optional<datasets::Estimate> truth;
   std::string dataset_path = o.path;
   if (o.path.empty()) {
@@ -100,11 +101,7 @@ int run_compare(const CompareCliOptions& o) {
     dataset_path = "simulated:" + o.world + "?poses=" + std::to_string(o.poses) +
                    "&seed=" + std::to_string(o.seed);
     graph.set_source(dataset_path);
-    if (!o.out.empty()) {
-      fs::create_directories(o.out);
-      datasets::write_graph(graph, (fs::path(o.out) / "graph.g2o").string());
-      datasets::write_graph(s.truth, (fs::path(o.out) / "truth.g2o").string());
-    }
+    simulated_truth = std::move(s.truth);
   } else {
     graph = o.input.read(o.path);
   }
@@ -140,6 +137,13 @@ int run_compare(const CompareCliOptions& o) {
   std::string report_dir;
   if (!o.out.empty()) {
     report_dir = o.out;
+    // The simulated world's graph and truth, after the runs: an interrupted compare
+    // leaves nothing behind.
+    if (simulated_truth) {
+      fs::create_directories(o.out);
+      datasets::write_graph(graph, (fs::path(o.out) / "graph.g2o").string());
+      datasets::write_graph(*simulated_truth, (fs::path(o.out) / "truth.g2o").string());
+    }
     compare::write_report_dir(report, o.out);
   }
   if (!o.json.empty()) compare::write_json(report, o.json);

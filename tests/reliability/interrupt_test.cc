@@ -155,6 +155,20 @@ TEST_F(Interrupt, SigintDuringTheBatchSolveExits130WritingNothing) {
   EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
 }
 
+TEST_F(Interrupt, SigintDuringCompareWritesNoReport) {
+  const std::string graph = write("big.g2o", chain_with_closures(1500, 10));
+  const std::string out = (dir_ / "report").string();
+  const std::string json = (dir_ / "report.json").string();
+  const Interrupted r =
+      interrupt_smap({"compare", graph, "--solvers", "ekf,batch", "--json", json, "--csv", out},
+                     "smap: ekf: ", SIGINT);
+  ASSERT_TRUE(r.saw_marker) << r.err;
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_EQ(r.out, "") << "the comparison ran to its end instead of stopping";
+  EXPECT_EQ(r.err.substr(r.err.size() - 18), "smap: interrupted\n") << r.err;
+  EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
+}
+
 /// A pose chain whose g2o text is about `nodes` × 130 bytes.
 ds::Graph long_chain(int nodes) {
   ds::Graph g;
