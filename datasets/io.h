@@ -69,7 +69,9 @@ void write_graph(const Graph& graph, const std::string& path, Format format = Fo
 /// non-regular targets refused. SIGINT, SIGTERM, SIGHUP and SIGQUIT are blocked in the
 /// calling thread from the creation of the temporary file until it is renamed or
 /// removed, so a termination signal never leaves it behind (only SIGKILL or a crash
-/// can). Throws std::runtime_error("cannot write PATH: reason").
+/// can). The mask is per thread: a program with other threads that may take the signal
+/// blocks it there too, or handles it (as `smap` does: its handler only sets a flag).
+/// Throws std::runtime_error("cannot write PATH: reason").
 void write_text_file(const std::string& path, std::string_view text);
 /// The text write_graph writes (kAuto: g2o).
 std::string format_graph(const Graph& graph, Format format = Format::kG2o);
