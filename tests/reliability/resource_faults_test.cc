@@ -85,7 +85,9 @@ TEST_F(Resources, CharacterDeviceIsRefusedAsNotARegularFile) {
     EXPECT_EQ(r.exit_code, 2) << device << ": " << r.err;
     EXPECT_EQ(r.err,
               std::string(device) + ": cannot read: not a regular file (a character device)\n");
-    if (!kAddressSanitizer) EXPECT_LT(r.peak_rss_kib, 256 * 1024) << device;
+    if (!kAddressSanitizer) {
+      EXPECT_LT(r.peak_rss_kib, 256 * 1024) << device;
+    }
   }
 }
 
