@@ -127,9 +127,10 @@ TEST_F(Interrupt, SigintDuringTheFilterExits130WritingNothing) {
   EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
 }
 
-TEST_F(Interrupt, SigtermDuringTheFilterExits143WritingNothing) {
+TEST_F(Interrupt, SigtermDuringTheFilterExits143LeavingTheUsersFileAsItWas) {
   const std::string graph = write("big.g2o", chain_with_closures(1500, 10));
-  const std::string out = (dir_ / "out.g2o").string();
+  const std::string old = "VERTEX_SE2 0 0 0 0\n";
+  const std::string out = write("out.g2o", old);
   const Interrupted r =
       interrupt_smap({"solve", graph, "--solver", "iekf", "-o", out}, "smap: iekf: ", SIGTERM);
   ASSERT_TRUE(r.saw_marker) << r.err;
@@ -137,7 +138,8 @@ TEST_F(Interrupt, SigtermDuringTheFilterExits143WritingNothing) {
   EXPECT_EQ(r.exit_code, 143) << r.err;
   ASSERT_GE(r.err.size(), 17u);
   EXPECT_EQ(r.err.substr(r.err.size() - 17), "smap: terminated\n") << r.err;
-  EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
+  EXPECT_EQ(entries(), (std::vector<std::string>{"big.g2o", "out.g2o"}));
+  EXPECT_EQ(slurp(out), old);
 }
 
 TEST_F(Interrupt, SigintDuringTheBatchSolveExits130WritingNothing) {
