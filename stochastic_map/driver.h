@@ -104,7 +104,7 @@ class Cancelled : public std::runtime_error {
 struct UnconvergedUpdates {
   std::size_t count = 0;
   std::size_t worst_edge = 0;    ///< edge index of the one with the largest last step
-  std::size_t worst_step = 0;    ///< its step number (index into DriverResult::steps)
+  std::size_t worst_step = 0;    ///< its step number, 1-based: DriverResult::steps[worst_step - 1]
   std::size_t worst_line = 0;    ///< its edge's line in the file (0 if none)
   double worst_last_step = 0.0;  ///< its last step size
 };
