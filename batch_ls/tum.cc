@@ -1,11 +1,10 @@
 #include "batch_ls/tum.h"
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <stdexcept>
+
+#include "datasets/io.h"
 
 namespace smap::batch_ls {
 
@@ -57,25 +56,9 @@ std::string format_tum(const datasets::Graph& graph, const datasets::Estimate& e
 
 void write_tum(const std::string& path, const datasets::Graph& graph,
                const datasets::Estimate& estimate, TumTimestamp timestamp) {
-  const std::string text = format_tum(graph, estimate, timestamp);
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-    if (!file) {
-      throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
-    }
-    file.write(text.data(), static_cast<std::streamsize>(text.size()));
-    file.close();
-    if (!file) {
-      std::remove(temporary.c_str());
-      throw std::runtime_error(path + ": write failed");
-    }
-  }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(temporary.c_str());
-    throw std::runtime_error(path + ": cannot rename into place (" + reason + ")");
-  }
+  // The one file-writing path of smap: temporary file, sync, rename, termination
+  // signals held off meanwhile (docs/RELIABILITY.md).
+  datasets::write_text_file(path, format_tum(graph, estimate, timestamp));
 }
 
 }  // namespace smap::batch_ls
