@@ -10,6 +10,7 @@
 #include <string>
 
 #include "batch_ls/initialization.h"
+#include "datasets/describe.h"
 #include "datasets/objective.h"
 
 namespace smap::batch_ls {
@@ -55,47 +56,13 @@ class TraceCallback final : public ceres::IterationCallback {
   std::vector<IterationRecord>* trace_;
 };
 
-std::string edge_text(const datasets::Graph& graph, std::size_t e) {
-  const datasets::Edge& edge = graph.edges()[e];
-  std::string s = "edge " + std::to_string(e) + " (" + datasets::to_string(edge.kind);
-  for (const datasets::NodeId id : edge.nodes) s += " " + std::to_string(id);
-  s += ")";
-  if (edge.line != 0) s += " at line " + std::to_string(edge.line);
-  return s;
-}
-
-std::string node_text(const datasets::Graph& graph, std::size_t i) {
-  const datasets::Node& node = graph.nodes()[i];
-  std::string s = "node " + std::to_string(node.id) + " (" + datasets::to_string(node.kind) + ")";
-  if (node.line != 0) s += " at line " + std::to_string(node.line);
-  return s;
-}
-
-std::string with_source(const datasets::Graph& graph, const std::string& what) {
-  return graph.source().empty() ? what : graph.source() + ": " + what;
-}
-
-template <typename V>
-std::optional<std::string> non_finite(const V& v) {
-  for (Eigen::Index k = 0; k < v.size(); ++k) {
-    const double x = v.data()[k];
-    if (!std::isfinite(x)) {
-      const std::string entry = v.cols() == 1 ? std::to_string(k)
-                                              : "(" + std::to_string(k % v.rows()) + ", " +
-                                                    std::to_string(k / v.rows()) + ")";
-      return std::string(std::isnan(x) ? "NaN" : (x > 0 ? "+inf" : "-inf")) + " in entry " + entry;
-    }
-  }
-  return std::nullopt;
-}
-
 void check_start(const datasets::Graph& graph, const datasets::Estimate& start,
                  const BatchOptions& options) {
   for (std::size_t i = 0; i < start.size() && i < graph.num_nodes(); ++i) {
-    if (const auto bad = non_finite(start[i])) {
-      throw std::invalid_argument(with_source(graph, node_text(graph, i) + ": the start (" +
-                                                         to_string(options.initial_guess) +
-                                                         ") is not finite (" + *bad + ")"));
+    if (const auto bad = datasets::first_non_finite(start[i])) {
+      throw std::invalid_argument(datasets::with_source(
+          graph, datasets::describe_node(graph, i) + ": the start (" +
+                     to_string(options.initial_guess) + ") is not finite (" + *bad + ")"));
     }
   }
 }
@@ -148,20 +115,22 @@ const char* to_string(InitialGuess guess) {
 
 void check_finite(const datasets::Graph& graph) {
   for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
-    if (const auto bad = non_finite(graph.nodes()[i].value)) {
-      throw std::invalid_argument(with_source(
-          graph, node_text(graph, i) + ": initial estimate is not finite (" + *bad + ")"));
+    if (const auto bad = datasets::first_non_finite(graph.nodes()[i].value)) {
+      throw std::invalid_argument(datasets::with_source(
+          graph,
+          datasets::describe_node(graph, i) + ": initial estimate is not finite (" + *bad + ")"));
     }
   }
   for (std::size_t e = 0; e < graph.num_edges(); ++e) {
     const datasets::Edge& edge = graph.edges()[e];
-    if (const auto bad = non_finite(edge.z)) {
-      throw std::invalid_argument(
-          with_source(graph, edge_text(graph, e) + ": measurement is not finite (" + *bad + ")"));
+    if (const auto bad = datasets::first_non_finite(edge.z)) {
+      throw std::invalid_argument(datasets::with_source(
+          graph, datasets::describe_edge(graph, e) + ": measurement is not finite (" + *bad + ")"));
     }
-    if (const auto bad = non_finite(edge.information)) {
-      throw std::invalid_argument(with_source(
-          graph, edge_text(graph, e) + ": information matrix is not finite (" + *bad + ")"));
+    if (const auto bad = datasets::first_non_finite(edge.information)) {
+      throw std::invalid_argument(datasets::with_source(
+          graph,
+          datasets::describe_edge(graph, e) + ": information matrix is not finite (" + *bad + ")"));
     }
   }
 }
@@ -179,10 +148,10 @@ void check_determined(const datasets::Graph& graph, const Gauge& gauge) {
     if (rows >= unknowns) continue;
     std::string edges;
     for (const std::size_t e : incidence[i]) {
-      edges += (edges.empty() ? "" : ", ") + edge_text(graph, e);
+      edges += (edges.empty() ? "" : ", ") + datasets::describe_edge(graph, e);
     }
-    throw std::invalid_argument(with_source(
-        graph, "rank-deficient problem: " + node_text(graph, i) + " has " +
+    throw std::invalid_argument(datasets::with_source(
+        graph, "rank-deficient problem: " + datasets::describe_node(graph, i) + " has " +
                    std::to_string(unknowns) + " unknowns but its edges (" + edges + ") give " +
                    std::to_string(rows) +
                    " measurement rows: it is not determined (add an edge that constrains it, "
@@ -246,8 +215,9 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   const int iterations =
       summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
   if (trace.cancelled()) {
-    throw Cancelled(iterations, with_source(graph, "batch solve cancelled after " +
-                                                       std::to_string(iterations) + " iterations"));
+    throw Cancelled(iterations,
+                    datasets::with_source(graph, "batch solve cancelled after " +
+                                                     std::to_string(iterations) + " iterations"));
   }
 
   result.estimate = problem.estimate();
@@ -257,20 +227,20 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
     std::string where;
     for (std::size_t e = 0; e < graph.num_edges() && where.empty(); ++e) {
       if (!std::isfinite(datasets::edge_chi2(graph, result.estimate, e))) {
-        where = "; the cost of " + edge_text(graph, e) + " is not finite there";
+        where = "; the cost of " + datasets::describe_edge(graph, e) + " is not finite there";
       }
     }
-    throw std::domain_error(
-        with_source(graph, "batch solve failed at iteration " + std::to_string(iterations) + " (" +
-                               ceres::TerminationTypeToString(summary.termination_type) +
-                               "): " + summary.message + where));
+    throw std::domain_error(datasets::with_source(
+        graph, "batch solve failed at iteration " + std::to_string(iterations) + " (" +
+                   ceres::TerminationTypeToString(summary.termination_type) +
+                   "): " + summary.message + where));
   }
   for (std::size_t i = 0; i < result.estimate.size(); ++i) {
-    if (const auto bad = non_finite(result.estimate[i])) {
-      throw std::domain_error(
-          with_source(graph, "batch solve diverged: after " + std::to_string(iterations) +
-                                 " iterations the estimate of " + node_text(graph, i) +
-                                 " is not finite (" + *bad + ")"));
+    if (const auto bad = datasets::first_non_finite(result.estimate[i])) {
+      throw std::domain_error(datasets::with_source(
+          graph, "batch solve diverged: after " + std::to_string(iterations) +
+                     " iterations the estimate of " + datasets::describe_node(graph, i) +
+                     " is not finite (" + *bad + ")"));
     }
   }
   const datasets::ObjectiveSummary objective = datasets::evaluate_objective(graph, result.estimate);

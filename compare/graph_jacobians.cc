@@ -13,6 +13,7 @@
 
 #include "batch_ls/cost_functions.h"
 #include "batch_ls/problem.h"
+#include "datasets/describe.h"
 #include "geometry/point2.h"
 #include "geometry/point3.h"
 #include "geometry/pose2.h"
@@ -32,16 +33,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-std::string edge_text(const ds::Graph& graph, std::size_t e) {
-  const ds::Edge& edge = graph.edges()[e];
-  std::string s = "edge " + std::to_string(e) + " (" + ds::to_string(edge.kind);
-  for (const ds::NodeId id : edge.nodes) s += " " + std::to_string(id);
-  s += ")";
-  if (edge.line != 0) s += " at line " + std::to_string(edge.line);
-  if (!graph.source().empty()) s = graph.source() + ": " + s;
-  return s;
 }
 
 /// The Case II model the filter's driver uses for an edge (stochastic_map/driver.cc), with
@@ -78,7 +69,8 @@ sm::Constraint filter_model(const ds::Graph& graph, std::size_t e) {
     case ds::EdgeKind::kPosePoint3:
       return sm::pose_point(n[0], n[1], point3(), noise);
   }
-  throw std::invalid_argument(edge_text(graph, e) + ": the filter has no model for it");
+  throw std::invalid_argument(ds::with_source(graph, ds::describe_edge(graph, e)) +
+                              ": the filter has no model for it");
 }
 
 /// S with SᵀS = Ω, as the batch problem whitens (cost_functions.h).
@@ -89,7 +81,8 @@ Eigen::MatrixXd whitening(const ds::Graph& graph, std::size_t e) {
   try {
     return bl::square_root_information(edge.information);
   } catch (const std::invalid_argument& error) {
-    throw std::invalid_argument(edge_text(graph, e) + ": " + error.what());
+    throw std::invalid_argument(ds::with_source(graph, ds::describe_edge(graph, e)) + ": " +
+                                error.what());
   }
 }
 
@@ -236,9 +229,9 @@ GraphJacobianCheck check_graph_jacobians(const ds::Graph& graph) {
     const double scale = S.cwiseAbs().maxCoeff();
     filter_seconds += seconds_since(t);
     if (SH.cols() != columns) {
-      throw std::runtime_error(edge_text(graph, e) + ": the filter's H has " +
-                               std::to_string(SH.cols()) + " columns, the nodes " +
-                               std::to_string(columns));
+      throw std::runtime_error(ds::with_source(graph, ds::describe_edge(graph, e)) +
+                               ": the filter's H has " + std::to_string(SH.cols()) +
+                               " columns, the nodes " + std::to_string(columns));
     }
     EdgeJacobianCheck check;
     check.edge = e;

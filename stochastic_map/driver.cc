@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "datasets/describe.h"
 #include "stochastic_map/models.h"
 
 namespace smap::stochastic_map {
@@ -97,41 +98,6 @@ std::optional<std::size_t> available_memory_bytes() {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string edge_text(const ds::Graph& graph, std::size_t e) {
-  const ds::Edge& edge = graph.edges()[e];
-  std::string s = "edge " + std::to_string(e) + " (" + ds::to_string(edge.kind);
-  for (const ds::NodeId id : edge.nodes) s += " " + std::to_string(id);
-  s += ")";
-  if (edge.line != 0) s += " at line " + std::to_string(edge.line);
-  return s;
-}
-
-std::string node_text(const ds::Graph& graph, std::size_t i) {
-  const ds::Node& node = graph.nodes()[i];
-  std::string s = "node " + std::to_string(node.id) + " (" + ds::to_string(node.kind) + ")";
-  if (node.line != 0) s += " at line " + std::to_string(node.line);
-  return s;
-}
-
-std::string with_source(const ds::Graph& graph, const std::string& what) {
-  return graph.source().empty() ? what : graph.source() + ": " + what;
-}
-
-// The first non-finite number of v, as "NaN in entry 2" / "+inf in entry (1, 0)".
-template <typename V>
-std::optional<std::string> non_finite(const V& v) {
-  for (Eigen::Index k = 0; k < v.size(); ++k) {
-    const double x = v.data()[k];
-    if (!std::isfinite(x)) {
-      const std::string entry = v.cols() == 1 ? std::to_string(k)
-                                              : "(" + std::to_string(k % v.rows()) + ", " +
-                                                    std::to_string(k / v.rows()) + ")";
-      return std::string(std::isnan(x) ? "NaN" : (x > 0 ? "+inf" : "-inf")) + " in entry " + entry;
-    }
-  }
-  return std::nullopt;
-}
 
 // C(v) = Ω⁻¹ (0 for an exact edge).
 Matrix noise_of(const ds::Graph& graph, std::size_t e) {
@@ -274,7 +240,7 @@ void Run::add_created(ds::NodeId id, const NewEntry& entry) {
   for (const ds::NodeId p : entry.parents) parents.push_back(&result_.map.mean(p));
   Value x;
   entry.g(parents, &x, nullptr, nullptr);
-  if (const auto bad = non_finite(x)) {
+  if (const auto bad = ds::first_non_finite(x)) {
     throw std::domain_error("the composed estimate of node " + std::to_string(id) +
                             " is not finite (" + *bad + "): the estimate overflowed");
   }
@@ -285,14 +251,14 @@ template <typename Where, typename Step>
 void Run::step(const Where& where, const Step& body) {
   if (options_.cancel && options_.cancel()) {
     throw Cancelled(steps_done_,
-                    with_source(graph_, "run cancelled after " + std::to_string(steps_done_) +
-                                            " of " + std::to_string(steps_total_) + " steps"));
+                    ds::with_source(graph_, "run cancelled after " + std::to_string(steps_done_) +
+                                                " of " + std::to_string(steps_total_) + " steps"));
   }
   const std::size_t number = steps_done_ + 1;
   // The location is formatted only for an error: a run has millions of steps.
   const auto at = [&] {
-    return with_source(graph_, "step " + std::to_string(number) + " of " +
-                                   std::to_string(steps_total_) + ", " + where() + ": ");
+    return ds::with_source(graph_, "step " + std::to_string(number) + " of " +
+                                       std::to_string(steps_total_) + ", " + where() + ": ");
   };
   try {
     body();
@@ -355,7 +321,7 @@ void Run::create(std::size_t node, std::size_t e) {
                                     : odometry(pose_of(edge.z), noise, !second);
       Value moved;
       motion.f(result_.map.mean(other), &moved, nullptr, nullptr);
-      if (const auto bad = non_finite(moved)) {
+      if (const auto bad = ds::first_non_finite(moved)) {
         throw std::domain_error("the moved pose is not finite (" + *bad +
                                 "): the estimate overflowed");
       }
@@ -395,7 +361,7 @@ void Run::constrain(std::size_t e) {
     for (const ds::NodeId id : c.entries) x.push_back(&result_.map.mean(id));
     Vector r(c.rows);
     c.r(x, &r, nullptr);
-    if (const auto bad = non_finite(r)) {
+    if (const auto bad = ds::first_non_finite(r)) {
       throw std::domain_error("the residual at the current estimate is not finite (" + *bad +
                               "): the estimate diverged");
     }
@@ -481,14 +447,14 @@ DriverResult Run::run() {
   std::size_t next = 0;
   for (const std::size_t node : arrival.node_order) {
     if (!arrival.creator[node]) {
-      step([&] { return node_text(graph_, node); }, [&] { root(node); });
+      step([&] { return ds::describe_node(graph_, node); }, [&] { root(node); });
     }
     for (; next < arrival.edge_order.size() && arrives[arrival.edge_order[next]] == node; ++next) {
       const std::size_t e = arrival.edge_order[next];
       if (arrival.is_creator[e]) {
-        step([&] { return edge_text(graph_, e); }, [&] { create(node, e); });
+        step([&] { return ds::describe_edge(graph_, e); }, [&] { create(node, e); });
       } else {
-        step([&] { return edge_text(graph_, e); }, [&] { constrain(e); });
+        step([&] { return ds::describe_edge(graph_, e); }, [&] { constrain(e); });
       }
     }
   }
@@ -514,20 +480,21 @@ DriverResult Run::run() {
 
 void check_finite(const ds::Graph& graph) {
   for (std::size_t i = 0; i < graph.num_nodes(); ++i) {
-    if (const auto bad = non_finite(graph.nodes()[i].value)) {
-      throw std::invalid_argument(with_source(
-          graph, node_text(graph, i) + ": initial estimate is not finite (" + *bad + ")"));
+    if (const auto bad = ds::first_non_finite(graph.nodes()[i].value)) {
+      throw std::invalid_argument(ds::with_source(
+          graph, ds::describe_node(graph, i) + ": initial estimate is not finite (" + *bad + ")"));
     }
   }
   for (std::size_t e = 0; e < graph.num_edges(); ++e) {
     const ds::Edge& edge = graph.edges()[e];
-    if (const auto bad = non_finite(edge.z)) {
-      throw std::invalid_argument(
-          with_source(graph, edge_text(graph, e) + ": measurement is not finite (" + *bad + ")"));
+    if (const auto bad = ds::first_non_finite(edge.z)) {
+      throw std::invalid_argument(ds::with_source(
+          graph, ds::describe_edge(graph, e) + ": measurement is not finite (" + *bad + ")"));
     }
-    if (const auto bad = non_finite(edge.information)) {
-      throw std::invalid_argument(with_source(
-          graph, edge_text(graph, e) + ": information matrix is not finite (" + *bad + ")"));
+    if (const auto bad = ds::first_non_finite(edge.information)) {
+      throw std::invalid_argument(ds::with_source(
+          graph,
+          ds::describe_edge(graph, e) + ": information matrix is not finite (" + *bad + ")"));
     }
   }
 }

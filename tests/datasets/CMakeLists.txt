@@ -1,6 +1,7 @@
 # Tests of datasets/: one file per header, plus the public datasets of MANIFEST.md.
 smap_add_test_suite(smap_datasets_tests
   SOURCES
+    describe_test.cc
     g2o_test.cc
     graph_builder_test.cc
     graph_test.cc
