@@ -18,6 +18,7 @@
 #include "geometry/point3.h"
 #include "geometry/pose2.h"
 #include "geometry/pose3.h"
+#include "stochastic_map/driver.h"
 #include "stochastic_map/kinds.h"
 #include "stochastic_map/models.h"
 
@@ -35,42 +36,16 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-/// The Case II model the filter's driver uses for an edge (stochastic_map/driver.cc), with
+/// The Case II model the filter's driver uses for an edge (stochastic_map/driver.h), with
 /// a unit noise: H does not depend on C(v).
 sm::Constraint filter_model(const ds::Graph& graph, std::size_t e) {
-  const ds::Edge& edge = graph.edges()[e];
-  const int m = ds::error_size(edge);
-  const sm::Matrix noise = sm::Matrix::Identity(m, m);
-  const std::vector<ds::NodeId>& n = edge.nodes;
-  const auto pose2 = [&] { return g::Pose2d(edge.z(0), edge.z(1), edge.z(2)); };
-  const auto point2 = [&] { return g::Point2d(edge.z(0), edge.z(1)); };
-  const auto pose3 = [&] { return g::from_vector(g::Vec7<double>(edge.z.head<7>())); };
-  const auto point3 = [&] { return g::Point3d(edge.z.head<3>()); };
-  switch (edge.kind) {
-    case ds::EdgeKind::kRelativePose2:
-      return sm::relative_pose(n[0], n[1], pose2(), noise);
-    case ds::EdgeKind::kPosePoint2:
-      return sm::pose_point(n[0], n[1], point2(), noise);
-    case ds::EdgeKind::kPrior: {
-      const ds::NodeKind kind = graph.node(n[0]).kind;
-      if (kind == ds::NodeKind::kPose2) return sm::pose_prior(n[0], pose2(), noise);
-      if (kind == ds::NodeKind::kPoint2) return sm::point_prior(n[0], point2(), noise);
-      if (kind == ds::NodeKind::kPose3) return sm::pose_prior(n[0], pose3(), noise);
-      if (kind == ds::NodeKind::kPoint3) return sm::point_prior(n[0], point3(), noise);
-      break;
-    }
-    case ds::EdgeKind::kShape:
-      if (edge.shape == ds::ShapeKind::kRectangle) {
-        return sm::rectangle(n[0], n[1], n[2], n[3], noise);
-      }
-      break;
-    case ds::EdgeKind::kRelativePose3:
-      return sm::relative_pose(n[0], n[1], pose3(), noise);
-    case ds::EdgeKind::kPosePoint3:
-      return sm::pose_point(n[0], n[1], point3(), noise);
+  const int m = ds::error_size(graph.edges()[e]);
+  try {
+    return sm::edge_constraint(graph, e, sm::Matrix::Identity(m, m));
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(ds::with_source(graph, ds::describe_edge(graph, e)) + ": " +
+                                error.what());
   }
-  throw std::invalid_argument(ds::with_source(graph, ds::describe_edge(graph, e)) +
-                              ": the filter has no model for it");
 }
 
 /// S with SᵀS = Ω, as the batch problem whitens (cost_functions.h).

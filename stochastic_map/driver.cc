@@ -119,10 +119,10 @@ g::Pose3d pose3_from(const ds::Measurement& z) {
 }
 g::Point3d point3_from(const ds::Measurement& z) { return g::Point3d(z.head<3>()); }
 
-// The Case II model of an edge, with its own error as r (geometry/errors2.h, shapes.h).
-Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
+}  // namespace
+
+Constraint edge_constraint(const ds::Graph& graph, std::size_t e, const Matrix& noise) {
   const ds::Edge& edge = graph.edges()[e];
-  const Matrix noise = noise_of(graph, e);
   const std::vector<ds::NodeId>& n = edge.nodes;
   switch (edge.kind) {
     case ds::EdgeKind::kRelativePose2:
@@ -152,6 +152,8 @@ Constraint constraint_of(const ds::Graph& graph, std::size_t e) {
   }
   throw std::invalid_argument("the filter has no model for it");
 }
+
+namespace {
 
 // Mean and covariance of a node from a prior edge on it (Case I-a): x = z ⊕ r for a
 // pose (C = D Ω⁻¹ Dᵀ, D = diag(R(z_φ), 1)), x = z + r for a point.
@@ -353,7 +355,7 @@ void Run::constrain(std::size_t e) {
       return;
     }
   }
-  const Constraint c = constraint_of(graph_, e);
+  const Constraint c = edge_constraint(graph_, e, noise_of(graph_, e));
   {
     // The inputs are finite (check_finite), so a non-finite residual here is the
     // estimate having overflowed earlier in the run: a numerical failure, not bad data.

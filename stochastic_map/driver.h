@@ -159,6 +159,12 @@ std::size_t covariance_bytes(std::size_t dimension);
 /// MemAvailable of /proc/meminfo in bytes, or nullopt where it cannot be read.
 std::optional<std::size_t> available_memory_bytes();
 
+/// The Case II constraint (§4.2) the filter applies for edge e: the edge's own error as r
+/// (geometry/errors2.h, errors3.h, shapes.h) with noise covariance C(v) = `noise` (the
+/// driver passes Ω⁻¹, or 0 for an exact edge; H does not depend on it). Throws
+/// std::invalid_argument for an edge the filter has no model for.
+Constraint edge_constraint(const datasets::Graph& graph, std::size_t e, const Matrix& noise);
+
 /// Throws std::invalid_argument naming the node (id, line) or edge (index, line) whose
 /// initial estimate, measurement or information holds a NaN or an infinity. The readers
 /// refuse such files; a graph built in code reaches the solvers unchecked otherwise.
