@@ -9,6 +9,7 @@
 #include <string>
 
 #include "datasets/objective.h"
+#include "datasets/parse_error.h"
 #include "geometry/angle.h"
 #include "geometry/pose2.h"
 
@@ -516,6 +517,27 @@ VsTruth compare_to_truth(const Graph& graph, const SolverRun& run_in,
         out.nees_mean >= out.nees_bounds.lower && out.nees_mean <= out.nees_bounds.upper;
   }
   return out;
+}
+
+datasets::Estimate align_truth(const datasets::Graph& graph, const datasets::Graph& truth,
+                               const std::string& truth_path) {
+  datasets::Estimate estimate;
+  estimate.reserve(graph.num_nodes());
+  for (const datasets::Node& n : graph.nodes()) {
+    const std::optional<std::size_t> k = truth.find(n.id);
+    if (!k) {
+      throw datasets::ParseError(truth_path, 0, "no ground truth for node " + std::to_string(n.id));
+    }
+    const datasets::Node& t = truth.nodes()[*k];
+    if (t.kind != n.kind) {
+      throw datasets::ParseError(truth_path, t.line,
+                                 "ground truth of node " + std::to_string(n.id) + " is a " +
+                                     datasets::to_string(t.kind) + ", the graph's a " +
+                                     datasets::to_string(n.kind));
+    }
+    estimate.push_back(t.value);
+  }
+  return estimate;
 }
 
 }  // namespace smap::compare

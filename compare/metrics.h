@@ -234,4 +234,10 @@ struct VsTruth {
 VsTruth compare_to_truth(const datasets::Graph& graph, const SolverRun& run,
                          const datasets::Estimate& truth, const CompareOptions& options = {});
 
+/// The values of a ground-truth graph (read from `truth_path`) in `graph`'s node order,
+/// matched by node id, for compare_to_truth. Throws datasets::ParseError naming the truth
+/// file when a node has no truth or a truth of another kind.
+datasets::Estimate align_truth(const datasets::Graph& graph, const datasets::Graph& truth,
+                               const std::string& truth_path);
+
 }  // namespace smap::compare

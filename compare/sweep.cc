@@ -75,28 +75,6 @@ bool world_uses_poses(datasets::World world) {
          world == datasets::World::kSphere;
 }
 
-/// The truth's values in the graph's node order; every node needs one of the same kind.
-datasets::Estimate align_truth(const datasets::Graph& graph, const datasets::Graph& truth,
-                               const std::string& truth_path) {
-  datasets::Estimate estimate;
-  estimate.reserve(graph.num_nodes());
-  for (const datasets::Node& n : graph.nodes()) {
-    const std::optional<std::size_t> k = truth.find(n.id);
-    if (!k) {
-      throw datasets::ParseError(truth_path, 0, "no ground truth for node " + std::to_string(n.id));
-    }
-    const datasets::Node& t = truth.nodes()[*k];
-    if (t.kind != n.kind) {
-      throw datasets::ParseError(truth_path, t.line,
-                                 "ground truth of node " + std::to_string(n.id) + " is a " +
-                                     datasets::to_string(t.kind) + ", the graph's a " +
-                                     datasets::to_string(n.kind));
-    }
-    estimate.push_back(t.value);
-  }
-  return estimate;
-}
-
 bool is_filter(SolverName s) { return s != SolverName::kBatch; }
 
 // --- JSON helpers ----------------------------------------------------------------------

@@ -40,28 +40,6 @@ struct CompareCliOptions {
   SolverFlags flags;
 };
 
-/// The truth graph's values aligned with `graph` by node id; every node needs one.
-datasets::Estimate align_truth(const datasets::Graph& graph, const datasets::Graph& truth,
-                               const std::string& truth_path) {
-  datasets::Estimate estimate;
-  estimate.reserve(graph.num_nodes());
-  for (const datasets::Node& n : graph.nodes()) {
-    const std::optional<std::size_t> k = truth.find(n.id);
-    if (!k) {
-      throw datasets::ParseError(truth_path, 0, "no ground truth for node " + std::to_string(n.id));
-    }
-    const datasets::Node& t = truth.nodes()[*k];
-    if (t.kind != n.kind) {
-      throw datasets::ParseError(truth_path, t.line,
-                                 "ground truth of node " + std::to_string(n.id) + " is a " +
-                                     datasets::to_string(t.kind) + ", the graph's a " +
-                                     datasets::to_string(n.kind));
-    }
-    estimate.push_back(t.value);
-  }
-  return estimate;
-}
-
 int run_plots(const std::string& report_dir, const std::string& plot_dir) {
   const std::string script = SMAP_PLOT_SCRIPT;
   const std::string python = SMAP_PLOT_PYTHON;
@@ -107,7 +85,7 @@ int run_compare(const CompareCliOptions& o) {
   }
   if (!o.truth.empty()) {
     const datasets::Graph t = o.input.read(o.truth);
-    truth = align_truth(graph, t, o.truth);
+    truth = compare::align_truth(graph, t, o.truth);
   }
 
   resolve_initial_guess(o.flags, graph, options);
