@@ -171,31 +171,10 @@ TEST_F(Interrupt, SigintDuringCompareWritesNoReport) {
   EXPECT_EQ(entries(), std::vector<std::string>{"big.g2o"});
 }
 
-/// A pose chain whose g2o text is about `nodes` × 130 bytes.
-ds::Graph long_chain(int nodes) {
-  ds::Graph g;
-  g.reserve(static_cast<std::size_t>(nodes), static_cast<std::size_t>(nodes));
-  for (int k = 0; k < nodes; ++k) {
-    ds::Node n;
-    n.id = k;
-    n.value = ds::NodeValue(3);
-    n.value << 0.1 * k, 0.01 * k, 0.001 * k;
-    g.add_node(n);
-    if (k == 0) continue;
-    ds::Edge e;
-    e.nodes = {k - 1, k};
-    e.z = ds::Measurement(3);
-    e.z << 0.1, 0.01, 0.001;
-    e.information = ds::Information::Identity(3, 3) * 100.0;
-    g.add_edge(e);
-  }
-  return g;
-}
-
 TEST_F(Interrupt, TerminationSignalDuringWriteGraphWaitsForTheRename) {
   // The child writes a 40 MB graph with the default disposition of SIGTERM (which ends
   // the process); the parent sends SIGTERM as soon as the temporary file is created.
-  const ds::Graph graph = long_chain(300000);
+  const ds::Graph graph = pose_chain(300000);
   const std::string expected = ds::format_graph(graph);
   const std::string path = (dir_ / "out.g2o").string();
   const int watch = ::inotify_init1(IN_CLOEXEC);

@@ -27,9 +27,33 @@
 #include <string>
 #include <vector>
 
+#include "datasets/graph.h"
+
 namespace smap::reliability {
 
 namespace fs = std::filesystem;
+
+/// A 2-D pose chain of `nodes` poses and nodes − 1 odometry edges, whose g2o text is
+/// about `nodes` × 130 bytes: a file of a chosen size for the write and interrupt tests.
+inline datasets::Graph pose_chain(int nodes) {
+  datasets::Graph g;
+  g.reserve(static_cast<std::size_t>(nodes), static_cast<std::size_t>(nodes));
+  for (int k = 0; k < nodes; ++k) {
+    datasets::Node n;
+    n.id = k;
+    n.value = datasets::NodeValue(3);
+    n.value << 0.1 * k, 0.01 * k, 0.001 * k;
+    g.add_node(n);
+    if (k == 0) continue;
+    datasets::Edge e;
+    e.nodes = {k - 1, k};
+    e.z = datasets::Measurement(3);
+    e.z << 0.1, 0.01, 0.001;
+    e.information = datasets::Information::Identity(3, 3) * 100.0;
+    g.add_edge(e);
+  }
+  return g;
+}
 
 /// An AddressSanitizer build: its shadow memory and redzones are not smap's, so memory
 /// bounds are printed there but not asserted.

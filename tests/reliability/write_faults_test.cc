@@ -24,26 +24,6 @@ namespace {
 
 namespace ds = smap::datasets;
 
-/// A pose chain whose g2o text is about `nodes` × 130 bytes.
-ds::Graph chain(int nodes) {
-  ds::Graph g;
-  for (int k = 0; k < nodes; ++k) {
-    ds::Node n;
-    n.id = k;
-    n.value = ds::NodeValue(3);
-    n.value << 0.1 * k, 0.01 * k, 0.001 * k;
-    g.add_node(n);
-    if (k == 0) continue;
-    ds::Edge e;
-    e.nodes = {k - 1, k};
-    e.z = ds::Measurement(3);
-    e.z << 0.1, 0.01, 0.001;
-    e.information = ds::Information::Identity(3, 3) * 100.0;
-    g.add_edge(e);
-  }
-  return g;
-}
-
 constexpr const char* kOld = "old contents, which a failed write must keep\n";
 
 class WriteFault : public TempDir {
@@ -75,7 +55,7 @@ TEST_F(WriteFault, DirectoryWithoutWritePermission) {
                             fs::perms::group_exec | fs::perms::others_read |
                             fs::perms::others_exec);
   const std::optional<uid_t> uid = ::geteuid() == 0 ? std::optional<uid_t>(kNobody) : std::nullopt;
-  const Outcome r = write_in_child(chain(10), path, uid);
+  const Outcome r = write_in_child(pose_chain(10), path, uid);
   fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add);
   if (r.exit_code == kCannotSwitchUser) GTEST_SKIP() << r.err;
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -86,10 +66,10 @@ TEST_F(WriteFault, DirectoryWithoutWritePermission) {
 
 TEST_F(WriteFault, IntoProc) {
   const std::string path = "/proc/smap_reliability_" + std::to_string(::getpid()) + ".g2o";
-  EXPECT_THROW(ds::write_graph(chain(3), path), std::runtime_error);
+  EXPECT_THROW(ds::write_graph(pose_chain(3), path), std::runtime_error);
   EXPECT_FALSE(fs::exists(path));
   // An existing /proc file: the temporary file cannot be created beside it.
-  const Outcome r = write_in_child(chain(3), "/proc/self/comm");
+  const Outcome r = write_in_child(pose_chain(3), "/proc/self/comm");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out.rfind("cannot write /proc/self/comm: ", 0), 0u) << r.out;
 }
@@ -97,7 +77,7 @@ TEST_F(WriteFault, IntoProc) {
 TEST_F(WriteFault, DiskRefusesTheDataHalfway) {
   // A file-size limit of 4 KiB for a text of ~130 KiB: write() fails with EFBIG part way.
   const std::string path = write("out.g2o", kOld);
-  const Outcome r = write_in_child(chain(1000), path, {}, [] {
+  const Outcome r = write_in_child(pose_chain(1000), path, {}, [] {
     ::signal(SIGXFSZ, SIG_IGN);
     const rlimit limit{4096, 4096};
     ::setrlimit(RLIMIT_FSIZE, &limit);
@@ -112,7 +92,7 @@ TEST_F(WriteFault, KilledHalfwayLeavesTheOldFileWhole) {
   // SIGXFSZ's default action ends the process in the middle of write(), as a kill would:
   // nothing can clean up, but the target is only ever replaced by a complete file.
   const std::string path = write("out.g2o", kOld);
-  const Outcome r = write_in_child(chain(1000), path, {}, [] {
+  const Outcome r = write_in_child(pose_chain(1000), path, {}, [] {
     ::signal(SIGXFSZ, SIG_DFL);
     const rlimit limit{4096, 4096};
     ::setrlimit(RLIMIT_FSIZE, &limit);
@@ -132,7 +112,7 @@ TEST_F(WriteFault, TargetIsADirectory) {
   fs::create_directory(target);
   write("out.g2o/inside", "x");
   try {
-    ds::write_graph(chain(3), target.string());
+    ds::write_graph(pose_chain(3), target.string());
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "cannot write " + target.string() + ": is a directory");
@@ -148,7 +128,7 @@ TEST_F(WriteFault, TargetIsAFifo) {
   const fs::path target = dir_ / "out.g2o";
   ASSERT_EQ(::mkfifo(target.c_str(), 0644), 0);
   try {
-    ds::write_graph(chain(3), target.string());
+    ds::write_graph(pose_chain(3), target.string());
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()),
@@ -162,7 +142,7 @@ TEST_F(WriteFault, CharacterDeviceIsRefusedBeforeAnythingIsCreated) {
   // /dev/null: a write would otherwise create /dev/null.tmp.* and, as root, rename it over
   // the device node. Refused before any file is created.
   try {
-    ds::write_graph(chain(3), "/dev/null");
+    ds::write_graph(pose_chain(3), "/dev/null");
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "cannot write /dev/null: not a regular file (a device)");
@@ -204,7 +184,7 @@ TEST_F(WriteTarget, SymbolicLinkIsFollowedAndKept) {
   const std::string real = write("runs/real.g2o", kOld);
   const fs::path link = dir_ / "latest.g2o";
   fs::create_symlink("runs/real.g2o", link);
-  const ds::Graph g = chain(3);
+  const ds::Graph g = pose_chain(3);
   ds::write_graph(g, link.string());
   EXPECT_TRUE(fs::is_symlink(link));
   EXPECT_EQ(slurp(real), ds::format_graph(g));
@@ -214,7 +194,7 @@ TEST_F(WriteTarget, SymbolicLinkIsFollowedAndKept) {
 TEST_F(WriteTarget, DanglingSymbolicLinkCreatesTheFileItNames) {
   const fs::path link = dir_ / "latest.g2o";
   fs::create_symlink("new.g2o", link);
-  const ds::Graph g = chain(3);
+  const ds::Graph g = pose_chain(3);
   ds::write_graph(g, link.string());
   EXPECT_TRUE(fs::is_symlink(link));
   EXPECT_EQ(slurp(dir_ / "new.g2o"), ds::format_graph(g));
@@ -223,10 +203,10 @@ TEST_F(WriteTarget, DanglingSymbolicLinkCreatesTheFileItNames) {
 TEST_F(WriteTarget, ExistingFileKeepsItsPermissions) {
   const std::string path = write("private.g2o", kOld);
   fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write);
-  ds::write_graph(chain(3), path);
+  ds::write_graph(pose_chain(3), path);
   EXPECT_EQ(fs::status(path).permissions() & fs::perms::mask,
             fs::perms::owner_read | fs::perms::owner_write);
-  EXPECT_EQ(slurp(path), ds::format_graph(chain(3)));
+  EXPECT_EQ(slurp(path), ds::format_graph(pose_chain(3)));
 }
 
 }  // namespace
