@@ -271,7 +271,9 @@ void IncrementalSolver::resolve() {
   }
   ceres::Solver::Options solver = ceres_solver_options(options_.batch);
   CancelCallback cancel(options_.batch.cancel);
-  solver.callbacks.push_back(&cancel);  // not owned; outlives Solve
+  TailConvergence tail(options_.batch.tail_tolerance);
+  solver.callbacks.push_back(&cancel);  // not owned; outlive Solve
+  solver.callbacks.push_back(&tail);
   std::string error;
   if (!solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
   ceres::Solver::Summary summary;
@@ -291,8 +293,9 @@ void IncrementalSolver::resolve() {
                      ceres::TerminationTypeToString(summary.termination_type) +
                      "): " + summary.message));
   }
-  record.converged = summary.termination_type == ceres::CONVERGENCE;
-  record.termination = ceres::TerminationTypeToString(summary.termination_type);
+  record.converged = summary.termination_type == ceres::CONVERGENCE || tail.reached();
+  record.termination = ceres::TerminationTypeToString(tail.reached() ? ceres::CONVERGENCE
+                                                                     : summary.termination_type);
   record.seconds = summary.total_time_in_seconds;
   resolves_.push_back(record);
   at_optimum_ = true;

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -192,6 +194,35 @@ ceres::Solver::Options ceres_solver_options(const BatchOptions& options) {
   return solver;
 }
 
+double predicted_remaining_decrease(double previous_decrease, double decrease) {
+  if (!(previous_decrease > 0) || !(decrease > 0) || decrease >= previous_decrease) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const double ratio = decrease / previous_decrease;
+  return decrease * ratio / (1.0 - ratio);
+}
+
+ceres::CallbackReturnType TailConvergence::operator()(const ceres::IterationSummary& summary) {
+  const bool counts = summary.iteration > 0 && summary.step_is_successful &&
+                      summary.trust_region_radius >= kUndampedRadius && summary.cost_change > 0;
+  if (!counts) {
+    previous_decrease_ = 0;
+    return ceres::SOLVER_CONTINUE;
+  }
+  const double remaining = predicted_remaining_decrease(previous_decrease_, summary.cost_change);
+  previous_decrease_ = summary.cost_change;
+  if (tolerance_ > 0 && remaining <= tolerance_ * summary.cost) {
+    reached_ = true;
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "Tail tolerance reached. predicted remaining |cost_change|/cost: %e <= %e",
+                  remaining / summary.cost, tolerance_);
+    message_ = text;
+    return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+  return ceres::SOLVER_CONTINUE;
+}
+
 BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   check_finite(graph);
   check_determined(graph, choose_gauge(graph, options.problem.anchor_every_component));
@@ -211,8 +242,10 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
 
   ceres::Solver::Options solver = ceres_solver_options(options);
   TraceCallback trace(problem, options, &result.trace);
+  TailConvergence tail(options.tail_tolerance);
   solver.update_state_every_iteration = true;
-  solver.callbacks.push_back(&trace);  // not owned; outlives Solve
+  solver.callbacks.push_back(&trace);  // not owned; outlive Solve; the trace sees every step
+  solver.callbacks.push_back(&tail);
   std::string error;
   if (!solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
 
@@ -258,9 +291,11 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   for (std::size_t k = 1; k < summary.iterations.size(); ++k) {
     if (summary.iterations[k].step_is_successful) ++result.successful_iterations;
   }
-  result.converged = summary.termination_type == ceres::CONVERGENCE;
-  result.termination = ceres::TerminationTypeToString(summary.termination_type);
-  result.message = summary.message;
+  // The tail test is a convergence test of ours (Ceres calls a callback's stop USER_SUCCESS).
+  result.converged = summary.termination_type == ceres::CONVERGENCE || tail.reached();
+  result.termination = tail.reached() ? ceres::TerminationTypeToString(ceres::CONVERGENCE)
+                                      : ceres::TerminationTypeToString(summary.termination_type);
+  result.message = tail.reached() ? tail.message() : summary.message;
   result.gradient_max_norm =
       summary.iterations.empty() ? 0.0 : summary.iterations.back().gradient_max_norm;
   result.seconds = summary.total_time_in_seconds;

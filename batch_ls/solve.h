@@ -20,11 +20,13 @@
 namespace smap::batch_ls {
 
 enum class Algorithm : std::uint8_t {
-  kLevenbergMarquardt,  ///< Ceres' trust-region LM (the default)
+  kLevenbergMarquardt,  ///< Ceres' trust-region LM (first radius initial_trust_region_radius)
   kDogleg,              ///< Powell's dogleg (traditional)
   /// Gauss–Newton: LM with a trust region so large (1e16) that the damping is negligible
   /// and every accepted step is the Gauss–Newton step; a step that raises the cost is
-  /// still rejected and the damping grows, i.e. a safeguarded Gauss–Newton.
+  /// still rejected and the damping grows, i.e. a safeguarded Gauss–Newton. The default:
+  /// from the default starts it reaches the optimum in 2–4 iterations where LM (first
+  /// radius 1e4) takes 5–41 (bench/RESULTS.md "Solver policy").
   kGaussNewton,
 };
 const char* to_string(Algorithm algorithm);
@@ -65,7 +67,7 @@ struct IterationRecord {
 
 struct BatchOptions {
   ProblemOptions problem;  ///< cost family, robust losses, gauge, exact-constraint weight
-  Algorithm algorithm = Algorithm::kLevenbergMarquardt;
+  Algorithm algorithm = Algorithm::kGaussNewton;
   SparseLibrary sparse_library = SparseLibrary::kSuiteSparse;
   int num_threads = 2;
   /// Iteration cap; hitting it is reported (converged = false), never silent.
@@ -76,6 +78,12 @@ struct BatchOptions {
   double function_tolerance = 1e-9;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
+  /// The tail test (solver_options.h, TailConvergence): stop, converged, once the cost
+  /// decrease still to come, extrapolated from the last two practically undamped steps, is
+  /// at most tail_tolerance × cost. Ceres' function test waits for the last decrease itself
+  /// to vanish; this one stops one step into Gauss–Newton's fast phase (docs/BATCH.md
+  /// "Solver"). 0 turns it off (the tests that compare with round-off do).
+  double tail_tolerance = 1e-7;
   /// Ceres' trust-region knobs (bench/RESULTS.md "Solver policy" measures them): the first
   /// radius (for LM the inverse of the first damping μ), scaling the columns of J by their
   /// norms, accepting steps that raise the cost while the best cost of the last few still

@@ -3,7 +3,10 @@
 // solve of the same problem would (docs/BATCH.md "Solver policy").
 #pragma once
 
+#include <ceres/iteration_callback.h>
 #include <ceres/solver.h>
+
+#include <string>
 
 #include "smap/batch_ls/solve.h"
 
@@ -14,5 +17,41 @@ namespace smap::batch_ls {
 /// and invalid-step limit; LM, dogleg, or Gauss-Newton as LM with an unbounded region
 /// (options.algorithm); silent. No callbacks: the caller adds its own.
 ceres::Solver::Options ceres_solver_options(const BatchOptions& options);
+
+/// A step is practically undamped when the trust-region radius after it is at least this:
+/// LM's damping is then at most 1e-12 of the (Jacobi-scaled, hence unit) diagonal of JᵀJ.
+/// It must lie below the smallest eigenvalues of that scaled JᵀJ, which a long pose graph
+/// makes small: on killian.g2o LM with radii 1e8–1e10 still converges linearly (ratios of
+/// successive decreases 0.07–0.2), where Gauss–Newton's ratios fall to 1e-5.
+inline constexpr double kUndampedRadius = 1e12;
+
+/// The cost decrease still to come after two steps that decreased the cost by
+/// previous_decrease, then decrease: the geometric series at ratio ρ = decrease /
+/// previous_decrease, decrease·ρ/(1 − ρ). Infinite when ρ ≥ 1 (no contraction yet) or either
+/// decrease is not positive. Where Gauss–Newton converges superlinearly the ratios shrink and
+/// the true remainder is smaller still; where it converges linearly at a constant rate the
+/// series is exact.
+double predicted_remaining_decrease(double previous_decrease, double decrease);
+
+/// The tail test of BatchOptions::tail_tolerance, as a Ceres callback: after two consecutive
+/// accepted, practically undamped steps (kUndampedRadius) whose predicted remaining decrease
+/// is at most tolerance × the cost, it ends the solve (SOLVER_TERMINATE_SUCCESSFULLY), and
+/// reached() says so; the caller reports that as convergence. A rejected or damped step
+/// restarts the count, so a small step after the trust region shrank never stops the solve.
+/// tolerance 0 never stops it.
+class TailConvergence final : public ceres::IterationCallback {
+ public:
+  explicit TailConvergence(double tolerance) : tolerance_(tolerance) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override;
+  bool reached() const { return reached_; }
+  /// What was met, in the words of Ceres' own messages; empty until reached().
+  const std::string& message() const { return message_; }
+
+ private:
+  double tolerance_;
+  double previous_decrease_ = 0;  ///< of the last step, if accepted and undamped; else 0
+  bool reached_ = false;
+  std::string message_;
+};
 
 }  // namespace smap::batch_ls

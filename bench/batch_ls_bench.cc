@@ -8,7 +8,8 @@
 // bench/RESULTS.md: per dataset initial/final chi², iterations, convergence, times, the
 // best start (file / odometry / rotation-first / chordal) and the covariance times; with
 // --smap_policy=FILE the time to the optimum of each solver policy (LM, dogleg, GN,
-// tolerances, Ceres' trust-region options), --smap_policies=NAME,NAME to run only those.
+// tolerances, Ceres' trust-region options), --smap_policies=NAME,NAME to run only those,
+// --smap_start=file|odometry to start every policy there instead of at --init auto's start.
 //
 // Datasets: --smap_datasets=small (default: a short run), 2d, 3d, all, or a comma list of
 // paths under datasets/data (e.g. 2d/intel_943.g2o,2d/M3500b.graph).
@@ -26,6 +27,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -417,6 +419,9 @@ void write_tables(std::ostream& out, const std::vector<std::string>& names) {
   }
 }
 
+// --smap_start: the start of every policy in the policy table (default: --init auto's).
+std::optional<bl::InitialGuess> g_policy_start;
+
 // One solver policy of the sweep: a name and what it changes in the default options.
 struct Policy {
   std::string name;
@@ -430,6 +435,14 @@ std::vector<Policy> policies() {
       o.function_tolerance = function_tolerance;
       o.gradient_tolerance = 1e-10;
       o.parameter_tolerance = 1e-10;
+      o.tail_tolerance = 0;
+    };
+  };
+  const auto tail = [=](bl::Algorithm algorithm, double radius, double tail_tolerance) {
+    return [=](bl::BatchOptions& o) {
+      with(algorithm, 1e-9)(o);
+      o.initial_trust_region_radius = radius;
+      o.tail_tolerance = tail_tolerance;
     };
   };
   using A = bl::Algorithm;
@@ -459,6 +472,10 @@ std::vector<Policy> policies() {
          with(A::kLevenbergMarquardt, 1e-4)(o);
          o.initial_trust_region_radius = 1e8;
        }},
+      {"LM tail 1e-7", tail(A::kLevenbergMarquardt, 1e4, 1e-7)},
+      {"LM r0 1e8 tail 1e-7", tail(A::kLevenbergMarquardt, 1e8, 1e-7)},
+      {"LM r0 1e8 tail 1e-9", tail(A::kLevenbergMarquardt, 1e8, 1e-9)},
+      {"GN tail 1e-7", tail(A::kGaussNewton, 1e16, 1e-7)},
       {"default (this build)", [](bl::BatchOptions&) {}},
   };
   return list;
@@ -483,7 +500,8 @@ void write_policy_table(std::ostream& out, const std::vector<std::string>& names
   for (std::size_t k = 0; k <= list.size(); ++k) out << "---:|";
   out << '\n';
   for (const std::string& name : names) {
-    const bl::InitialGuess start = bl::default_initial_guess(graph_of(name));
+    const bl::InitialGuess start =
+        g_policy_start.value_or(bl::default_initial_guess(graph_of(name)));
     std::vector<Measured> runs;
     for (const Policy& p : list) {
       bl::BatchOptions options =
@@ -564,6 +582,16 @@ int main(int argc, char** argv) {
       table = arg.substr(std::strlen("--smap_table="));
     } else if (arg.rfind("--smap_policy=", 0) == 0) {
       policy_table = arg.substr(std::strlen("--smap_policy="));
+    } else if (arg.rfind("--smap_start=", 0) == 0) {
+      const std::string start = arg.substr(std::strlen("--smap_start="));
+      if (start == "file") {
+        g_policy_start = bl::InitialGuess::kFile;
+      } else if (start == "odometry") {
+        g_policy_start = bl::InitialGuess::kOdometry;
+      } else if (start != "auto") {
+        std::cerr << "bench_batch_ls: --smap_start: auto, file or odometry, not " << start << "\n";
+        return 2;
+      }
     } else if (arg.rfind("--smap_policies=", 0) == 0) {
       only_policies = arg.substr(std::strlen("--smap_policies="));
     } else {

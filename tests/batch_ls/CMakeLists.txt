@@ -10,6 +10,7 @@ smap_add_test_suite(smap_batch_ls_tests
     output_test.cc
     problem_test.cc
     solve_test.cc
+    solver_options_test.cc
   LIBS smap::batch_ls GTest::gmock)
 if(SMAP_BLAS_FIRST AND SMAP_BLAS_LIBRARY)
   set_property(SOURCE linear_algebra_test.cc APPEND PROPERTY COMPILE_DEFINITIONS

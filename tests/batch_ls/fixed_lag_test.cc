@@ -186,6 +186,7 @@ BatchOptions tight_batch() {
   BatchOptions o;
   o.initial_guess = InitialGuess::kOdometry;
   o.function_tolerance = 1e-16;
+  o.tail_tolerance = 0;
   o.gradient_tolerance = 1e-16;
   o.parameter_tolerance = 1e-16;
   o.max_iterations = 200;

@@ -368,6 +368,7 @@ RunOptions exact_options() {
   // Gauss–Newton: LM's damping would stop the batch ~1e-9 short of a linear optimum.
   options.batch.algorithm = batch_ls::Algorithm::kGaussNewton;
   options.batch.function_tolerance = 1e-16;
+  options.batch.tail_tolerance = 0;
   options.batch.gradient_tolerance = 1e-16;
   options.batch.parameter_tolerance = 1e-16;
   options.batch.max_iterations = 100;

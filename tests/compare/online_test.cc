@@ -255,6 +255,7 @@ TEST(Online, OnALinearGaussianGraphTheEkfIsThePrefixOptimumWithItsMarginals) {
   // Gauss–Newton: on a linear problem one step is the exact minimiser.
   options.reference.algorithm = batch_ls::Algorithm::kGaussNewton;
   options.reference.function_tolerance = 1e-16;
+  options.reference.tail_tolerance = 0;
   options.reference.gradient_tolerance = 1e-16;
   options.reference.parameter_tolerance = 1e-16;
   std::size_t checked = 0;
@@ -306,6 +307,7 @@ batch_ls::BatchOptions tight() {
   batch_ls::BatchOptions b;
   b.algorithm = batch_ls::Algorithm::kGaussNewton;
   b.function_tolerance = 1e-16;
+  b.tail_tolerance = 0;
   b.gradient_tolerance = 1e-16;
   b.parameter_tolerance = 1e-16;
   return b;

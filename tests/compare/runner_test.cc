@@ -97,6 +97,7 @@ std::string tree2d_text() {
 RunOptions tight_options() {
   RunOptions o;
   o.batch.function_tolerance = 1e-16;
+  o.batch.tail_tolerance = 0;
   o.batch.gradient_tolerance = 1e-16;
   o.batch.parameter_tolerance = 1e-16;
   return o;

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -26,7 +27,18 @@ namespace ds = smap::datasets;
 /// A pose chain of `poses` poses on a circle with a loop closure from every pose to the
 /// one `back` before it: the EKF's updates are O(n²) each, so it runs for many seconds.
 /// Vertices at x = k, or all at the origin (`at_origin`: a start far from the optimum).
-std::string chain_with_closures(int poses, int back, bool at_origin = false) {
+// A chain of unit steps that turn by `turn` radians each, with a closure from every pose to
+// the one `back` steps later (its exact relative pose); nodes along the x axis or, with
+// at_origin, all at the origin.
+std::string chain_with_closures(int poses, int back, bool at_origin = false, double turn = 0.0) {
+  // The relative pose of `back` consecutive steps: Σ_j R(j·turn)·(1, 0), heading back·turn.
+  double dx = 0;
+  double dy = 0;
+  for (int j = 0; j < back; ++j) {
+    dx += std::cos(j * turn);
+    dy += std::sin(j * turn);
+  }
+  const double dtheta = std::remainder(back * turn, 2 * M_PI);
   std::string text;
   text.reserve(static_cast<std::size_t>(poses) * 200);
   char line[256];
@@ -35,11 +47,12 @@ std::string chain_with_closures(int poses, int back, bool at_origin = false) {
     text += line;
   }
   for (int k = 1; k < poses; ++k) {
-    std::snprintf(line, sizeof line, "EDGE_SE2 %d %d 1 0 0 100 0 0 100 0 1000\n", k - 1, k);
+    std::snprintf(line, sizeof line, "EDGE_SE2 %d %d 1 0 %.17g 100 0 0 100 0 1000\n", k - 1, k,
+                  turn);
     text += line;
     if (k >= back) {
-      std::snprintf(line, sizeof line, "EDGE_SE2 %d %d %d 0 0 100 0 0 100 0 1000\n", k - back, k,
-                    back);
+      std::snprintf(line, sizeof line, "EDGE_SE2 %d %d %.17g %.17g %.17g 100 0 0 100 0 1000\n",
+                    k - back, k, dx, dy, dtheta);
       text += line;
     }
   }
@@ -143,9 +156,11 @@ TEST_F(Interrupt, SigtermDuringTheFilterExits143LeavingTheUsersFileAsItWas) {
 }
 
 TEST_F(Interrupt, SigintDuringTheBatchSolveExits130WritingNothing) {
-  // Every pose starts at the origin: Ceres needs many iterations, each a second's
-  // fraction on 40 000 poses, and prints the first progress line after a second.
-  const std::string graph = write("big.g2o", chain_with_closures(40000, 50, true));
+  // Every pose starts at the origin of a chain that turns: far from the optimum and not
+  // linear, so Gauss–Newton needs several iterations, each a second's fraction on 40 000
+  // poses, and the first progress line comes after a second. (On a straight chain one
+  // Gauss–Newton step from the origin is exact.)
+  const std::string graph = write("big.g2o", chain_with_closures(40000, 50, true, 0.05));
   const std::string out = (dir_ / "out.g2o").string();
   const Interrupted r = interrupt_smap(
       {"solve", graph, "--solver", "batch", "--init", "file", "-o", out}, "smap: batch: ", SIGINT);
