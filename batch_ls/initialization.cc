@@ -55,14 +55,23 @@ class NormalEquations {
   NormalEquations(int size, const char* method, int columns = 1)
       : size_(size), method_(method), b_(Eigen::MatrixXd::Zero(size, columns)) {}
 
-  void add_block(int row, int col, const Eigen::MatrixXd& M) {
+  // Templates over the block's type: the blocks are fixed-size (1×1 to 3×3), and a dynamic
+  // argument would allocate for every edge (rotation-first on intel.g2o spent a third of its
+  // instructions in malloc and free; bench/RESULTS.md "Outside the solver").
+  template <typename Derived>
+  void add_block(int row, int col, const Eigen::MatrixBase<Derived>& M) {
     for (Eigen::Index r = 0; r < M.rows(); ++r) {
       for (Eigen::Index c = 0; c < M.cols(); ++c) {
         triplets_.emplace_back(row + static_cast<int>(r), col + static_cast<int>(c), M(r, c));
       }
     }
   }
-  void add_rhs(int row, const Eigen::MatrixXd& v) { b_.middleRows(row, v.rows()) += v; }
+  template <typename Derived>
+  void add_rhs(int row, const Eigen::MatrixBase<Derived>& v) {
+    for (Eigen::Index r = 0; r < v.rows(); ++r) {
+      for (Eigen::Index c = 0; c < v.cols(); ++c) b_(row + r, c) += v(r, c);
+    }
+  }
 
   Eigen::MatrixXd solve(const char* what) const {
     if (size_ == 0) return Eigen::MatrixXd(0, b_.cols());
@@ -87,13 +96,20 @@ class NormalEquations {
   std::vector<Eigen::Triplet<double>> triplets_;
 };
 
+template <int N>
+using Vec = Eigen::Matrix<double, N, 1>;
+template <int N>
+using Mat = Eigen::Matrix<double, N, N>;
+
 // Adds min (A u − c)ᵀ W (A u − c) with u = x_b − x_a (or u = x_b when `unary`), where
-// var_* < 0 marks a known node whose value is given (known_*).
-void add_linear_term(NormalEquations& eq, int var_a, const Eigen::VectorXd& known_a, int var_b,
-                     const Eigen::VectorXd& known_b, bool unary, const Eigen::MatrixXd& A,
-                     const Eigen::VectorXd& c, const Eigen::MatrixXd& W) {
-  const Eigen::MatrixXd M = A.transpose() * W * A;
-  const Eigen::VectorXd rhs = A.transpose() * W * c;
+// var_* < 0 marks a known node whose value is given (known_*). N is the size of u; callers
+// name it (add_linear_term<2>(…)), so that expressions and blocks convert to fixed size.
+template <int N>
+void add_linear_term(NormalEquations& eq, int var_a, const Vec<N>& known_a, int var_b,
+                     const Vec<N>& known_b, bool unary, const Mat<N>& A, const Vec<N>& c,
+                     const Mat<N>& W) {
+  const Mat<N> M = A.transpose() * W * A;
+  const Vec<N> rhs = A.transpose() * W * c;
   if (unary) {
     if (var_b >= 0) {
       eq.add_block(var_b, var_b, M);
@@ -103,11 +119,11 @@ void add_linear_term(NormalEquations& eq, int var_a, const Eigen::VectorXd& know
   }
   if (var_b >= 0) {
     eq.add_block(var_b, var_b, M);
-    eq.add_rhs(var_b, var_a >= 0 ? rhs : Eigen::VectorXd(rhs + M * known_a));
+    eq.add_rhs(var_b, var_a >= 0 ? rhs : Vec<N>(rhs + M * known_a));
   }
   if (var_a >= 0) {
     eq.add_block(var_a, var_a, M);
-    eq.add_rhs(var_a, var_b >= 0 ? Eigen::VectorXd(-rhs) : Eigen::VectorXd(M * known_b - rhs));
+    eq.add_rhs(var_a, var_b >= 0 ? Vec<N>(-rhs) : Vec<N>(M * known_b - rhs));
   }
   if (var_a >= 0 && var_b >= 0) {
     eq.add_block(var_a, var_b, -M);
@@ -115,11 +131,14 @@ void add_linear_term(NormalEquations& eq, int var_a, const Eigen::VectorXd& know
   }
 }
 
-// Marginal information of the heading of a 3×3 pose information (LAGO's weight).
-double heading_weight(const Eigen::MatrixXd& W) {
-  const Eigen::LLT<Eigen::MatrixXd> llt(W);
+// Marginal information of the heading of a 3×3 pose information (LAGO's weight):
+// 1 / (W⁻¹)_θθ, the Schur complement W_θθ − W_θt W_tt⁻¹ W_tθ.
+double heading_weight(const Mat<3>& W) {
+  const Eigen::LLT<Mat<3>> llt(W);
   if (llt.info() != Eigen::Success) return W(2, 2);
-  return 1.0 / llt.solve(Eigen::MatrixXd::Identity(3, 3))(2, 2);
+  const Eigen::LLT<Mat<2>> tt(W.topLeftCorner<2, 2>());
+  const Vec<2> cross = W.topRightCorner<2, 1>();
+  return W(2, 2) - cross.dot(tt.solve(cross));
 }
 
 // The translation part of a pose error [r_t; c] with c a known angular error: the
@@ -321,22 +340,23 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     }
   }
   NormalEquations angles(headings, kRotationFirst);
-  const auto scalar = [](double v) { return Eigen::VectorXd::Constant(1, v); };
-  const Eigen::MatrixXd one = Eigen::MatrixXd::Identity(1, 1);
+  const auto scalar = [](double v) { return Vec<1>::Constant(v); };
+  const Mat<1> one = Mat<1>::Identity();
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
     if (edge.kind == EdgeKind::kRelativePose2) {
       const std::size_t b = graph.index_of(edge.nodes[1]);
       const double z_phi = edge.z(2);
       const double k = std::round((tree[b] - tree[a] - z_phi) / kTwoPi);
-      add_linear_term(angles, heading_var[a], scalar(x[a](2)), heading_var[b], scalar(x[b](2)),
-                      false, one, scalar(z_phi + kTwoPi * k),
-                      scalar(heading_weight(weight_of(edge))));
+      add_linear_term<1>(angles, heading_var[a], scalar(x[a](2)), heading_var[b], scalar(x[b](2)),
+                         false, one, scalar(z_phi + kTwoPi * k),
+                         Mat<1>::Constant(heading_weight(weight_of(edge))));
     } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2) {
       const double z_phi = edge.z(2);
       const double k = std::round((tree[a] - z_phi) / kTwoPi);
-      add_linear_term(angles, -1, {}, heading_var[a], {}, true, one, scalar(z_phi + kTwoPi * k),
-                      scalar(heading_weight(weight_of(edge))));
+      add_linear_term<1>(angles, -1, Vec<1>::Zero(), heading_var[a], Vec<1>::Zero(), true, one,
+                         scalar(z_phi + kTwoPi * k),
+                         Mat<1>::Constant(heading_weight(weight_of(edge))));
     }
   }
   const Eigen::VectorXd theta = angles.solve("heading");
@@ -354,7 +374,7 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     }
   }
   NormalEquations translations(positions, kRotationFirst);
-  const auto t = [&](std::size_t i) -> Eigen::VectorXd { return x[i].head<2>(); };
+  const auto t = [&](std::size_t i) -> Vec<2> { return x[i].head<2>(); };
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
     const Eigen::MatrixXd W = weight_of(edge);
@@ -366,15 +386,16 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
         const double c = g::wrap_angle(x[b](2) - x[a](2) - edge.z(2));
         const Eigen::Vector2d offset =
             Rz_t * Eigen::Vector2d(edge.z.head<2>()) - cross_term_shift(W, c);
-        add_linear_term(translations, position_var[a], t(a), position_var[b], t(b), false,
-                        Rz_t * g::rotation2(x[a](2)).transpose(), offset, W.topLeftCorner<2, 2>());
+        add_linear_term<2>(translations, position_var[a], t(a), position_var[b], t(b), false,
+                           Rz_t * g::rotation2(x[a](2)).transpose(), offset,
+                           W.topLeftCorner<2, 2>());
         break;
       }
       case EdgeKind::kPosePoint2: {
         // r = R(θ_a)ᵀ(l − t_a) − z, linear in u = l − t_a.
         const std::size_t b = graph.index_of(edge.nodes[1]);
-        add_linear_term(translations, position_var[a], t(a), position_var[b], t(b), false,
-                        g::rotation2(x[a](2)).transpose(), Eigen::VectorXd(edge.z.head<2>()), W);
+        add_linear_term<2>(translations, position_var[a], t(a), position_var[b], t(b), false,
+                           g::rotation2(x[a](2)).transpose(), Vec<2>(edge.z.head<2>()), W);
         break;
       }
       case EdgeKind::kPrior: {
@@ -383,11 +404,11 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
           const double c = g::wrap_angle(x[a](2) - edge.z(2));
           const Eigen::Vector2d offset =
               Rz_t * Eigen::Vector2d(edge.z.head<2>()) - cross_term_shift(W, c);
-          add_linear_term(translations, -1, {}, position_var[a], {}, true, Rz_t, offset,
-                          W.topLeftCorner<2, 2>());
+          add_linear_term<2>(translations, -1, Vec<2>::Zero(), position_var[a], Vec<2>::Zero(),
+                             true, Rz_t, offset, W.topLeftCorner<2, 2>());
         } else {
-          add_linear_term(translations, -1, {}, position_var[a], {}, true,
-                          Eigen::Matrix2d::Identity(), Eigen::VectorXd(edge.z.head<2>()), W);
+          add_linear_term<2>(translations, -1, Vec<2>::Zero(), position_var[a], Vec<2>::Zero(),
+                             true, Eigen::Matrix2d::Identity(), Vec<2>(edge.z.head<2>()), W);
         }
         break;
       }
@@ -577,7 +598,7 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
     }
   }
   NormalEquations translations(positions, kChordal);
-  const auto t = [&](std::size_t i) -> Eigen::VectorXd { return x[i].head<3>(); };
+  const auto t = [&](std::size_t i) -> Vec<3> { return x[i].head<3>(); };
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
     const Eigen::MatrixXd W = weight_of(edge);
@@ -589,17 +610,16 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
         const Eigen::Vector3d c =
             g::relative_pose_error(pose3_value(x[a]), pose3_value(x[b]), z).tail<3>();
         const Eigen::Matrix3d Rz_t = z.rotation().transpose();
-        add_linear_term(translations, position_var[a], t(a), position_var[b], t(b), false,
-                        Rz_t * pose3_value(x[a]).rotation().transpose(),
-                        Rz_t * z.t - cross_term_shift3(W, c), W.topLeftCorner<3, 3>());
+        add_linear_term<3>(translations, position_var[a], t(a), position_var[b], t(b), false,
+                           Rz_t * pose3_value(x[a]).rotation().transpose(),
+                           Rz_t * z.t - cross_term_shift3(W, c), W.topLeftCorner<3, 3>());
         break;
       }
       case EdgeKind::kPosePoint3: {
         // r = R_aᵀ(l − t_a) − z, linear in u = l − t_a.
         const std::size_t b = graph.index_of(edge.nodes[1]);
-        add_linear_term(translations, position_var[a], t(a), position_var[b], t(b), false,
-                        pose3_value(x[a]).rotation().transpose(), Eigen::VectorXd(edge.z.head<3>()),
-                        W);
+        add_linear_term<3>(translations, position_var[a], t(a), position_var[b], t(b), false,
+                           pose3_value(x[a]).rotation().transpose(), Vec<3>(edge.z.head<3>()), W);
         break;
       }
       case EdgeKind::kPrior: {
@@ -608,11 +628,12 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
           const g::Pose3d z = pose3_value(edge.z);
           const Eigen::Vector3d c = g::pose_prior_error(pose3_value(x[a]), z).tail<3>();
           const Eigen::Matrix3d Rz_t = z.rotation().transpose();
-          add_linear_term(translations, -1, {}, position_var[a], {}, true, Rz_t,
-                          Rz_t * z.t - cross_term_shift3(W, c), W.topLeftCorner<3, 3>());
+          add_linear_term<3>(translations, -1, Vec<3>::Zero(), position_var[a], Vec<3>::Zero(),
+                             true, Rz_t, Rz_t * z.t - cross_term_shift3(W, c),
+                             W.topLeftCorner<3, 3>());
         } else {
-          add_linear_term(translations, -1, {}, position_var[a], {}, true,
-                          Eigen::Matrix3d::Identity(), Eigen::VectorXd(edge.z.head<3>()), W);
+          add_linear_term<3>(translations, -1, Vec<3>::Zero(), position_var[a], Vec<3>::Zero(),
+                             true, Eigen::Matrix3d::Identity(), Vec<3>(edge.z.head<3>()), W);
         }
         break;
       }

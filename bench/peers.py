@@ -164,6 +164,10 @@ def parse_smap(stdout):
         details["own_chi2"] = float(m.group(1))
     if m := re.search(r"^start\s+(.+)$", stdout, re.M):
         details["start"] = m.group(1).strip()
+    # "time T s (start S s; …)": T is Ceres' total, S the start; their sum is the scope of
+    # the GTSAM driver's start + optimiser time (neither reads nor writes a file).
+    if m := re.search(r"^time\s+(\S+) s \(start (\S+) s", stdout, re.M):
+        details["start_plus_optimizer_s"] = float(m.group(1)) + float(m.group(2))
     return details
 
 
@@ -383,6 +387,8 @@ def summary(record, program):
          "cpu_median_s": statistics.median(r["cpu_s"] for r in ok),
          "details": ok[0]["details"], "score": ok[0].get("score", {}),
          "same_output": len({r.get("output_sha256") for r in ok}) == 1}
+    if program == "smap" and all("start_plus_optimizer_s" in r["details"] for r in ok):
+        s["inner_median_s"] = statistics.median(r["details"]["start_plus_optimizer_s"] for r in ok)
     for part in ("start_s", "optimizer_s"):
         if all(part in r["details"] for r in ok):
             s[part] = statistics.median(r["details"][part] for r in ok)
@@ -406,12 +412,13 @@ def tables(records, reps):
     lines = [
         f"Process wall time in seconds, the median of *runs* runs of each program (at most {reps}; "
         "the programs alternate, their order rotating from one repetition to the next); for GTSAM "
-        "the driver's own start + optimiser time (its whole process is in the GTSAM table below). "
-        "Ratios below 1 mean smap is faster.",
+        "the driver's own start + optimiser time (its whole process is in the GTSAM table below), "
+        "compared with smap's own start + solve time (the `time` line of its summary: the same "
+        "scope, no reading or writing). Ratios below 1 mean smap is faster.",
         "",
-        "| dataset | poses | edges | runs | smap s (LM it.) | Ceres example s (it.) | smap/Ceres | "
-        "g2o GN-30 s | smap/g2o | GTSAM start + GN s (it.) | smap/GTSAM |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| dataset | poses | edges | runs | smap s (it.) | Ceres example s (it.) | smap/Ceres | "
+        "g2o GN-30 s | smap/g2o | smap start + solve s | GTSAM start + GN s (it.) | smap/GTSAM |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     notes, objective_rows, gtsam_rows, cpu_rows = [], [], [], []
     for rec in records:
@@ -436,10 +443,14 @@ def tables(records, reps):
         def ratio_cell(p):
             if not base or "failed" in base or not s[p] or "failed" in s[p]:
                 return "—"
-            return f"{base['median_s'] / s[p]['median_s']:.2f}"
+            mine = base.get("inner_median_s") if p == "gtsam" else base["median_s"]
+            return f"{mine / s[p]['median_s']:.2f}" if mine is not None else "—"
 
         cells.append(time_cell("smap"))
         for p in ("ceres", "g2o", "gtsam"):
+            if p == "gtsam":
+                inner = base.get("inner_median_s") if base and "failed" not in base else None
+                cells.append(fmt_s(inner) if inner is not None else "—")
             cells += [time_cell(p), ratio_cell(p)]
         lines.append("| " + " | ".join(cells) + " |")
 

@@ -9,15 +9,16 @@
 //   gtsam_driver INPUT.g2o OUTPUT.g2o
 //
 // stdout, one `key value` per line: dimension, poses, factors, read_s, start (lago,
-// lago-spanning-tree or chordal), start_s, initial_error, optimizer_s, iterations, final_error,
-// wrote. The errors are GTSAM's own (½ Σ of its whitened residuals squared over the file's edges
-// and the prior that fixes the gauge), not smap's objective: bench/peers.py scores the output with
-// `smap info --json` instead.
+// lago-spanning-tree, lago-diagonal or chordal), start_s, initial_error, optimizer_s, iterations,
+// final_error, wrote. The errors are GTSAM's own (½ Σ of its whitened residuals squared over the
+// file's edges and the prior that fixes the gauge), not smap's objective: bench/peers.py scores the
+// output with `smap info --json` instead.
 #include <gtsam/geometry/Pose2.h>
 #include <gtsam/geometry/Pose3.h>
 #include <gtsam/nonlinear/GaussNewtonOptimizer.h>
 #include <gtsam/nonlinear/NonlinearFactorGraph.h>
 #include <gtsam/nonlinear/Values.h>
+#include <gtsam/slam/BetweenFactor.h>
 #include <gtsam/slam/InitializePose3.h>
 #include <gtsam/slam/dataset.h>
 #include <gtsam/slam/lago.h>
@@ -110,6 +111,29 @@ void write_result(const std::string& path, const std::vector<std::string>& lines
   if (!out) throw std::runtime_error(path + ": write error");
 }
 
+/// The same 2-D graph with every Gaussian noise model replaced by the diagonal of its
+/// covariance: lago's linear orientation graph accepts diagonal models only, and files such as
+/// intel.g2o carry full 3×3 information matrices. Used for the start alone; Gauss-Newton then
+/// runs on the graph as read.
+gtsam::NonlinearFactorGraph with_diagonal_models(const gtsam::NonlinearFactorGraph& graph) {
+  gtsam::NonlinearFactorGraph diagonal;
+  for (const auto& factor : graph) {
+    const auto between = boost::dynamic_pointer_cast<gtsam::BetweenFactor<gtsam::Pose2>>(factor);
+    const auto gaussian =
+        between ? boost::dynamic_pointer_cast<gtsam::noiseModel::Gaussian>(between->noiseModel())
+                : nullptr;
+    if (!gaussian) {
+      diagonal.push_back(factor);
+      continue;
+    }
+    const gtsam::Vector variances = gaussian->covariance().diagonal();
+    diagonal.emplace_shared<gtsam::BetweenFactor<gtsam::Pose2>>(
+        between->key1(), between->key2(), between->measured(),
+        gtsam::noiseModel::Diagonal::Variances(variances));
+  }
+  return diagonal;
+}
+
 int run(const std::string& input, const std::string& output) {
   const Clock::time_point read_start = Clock::now();
   const std::vector<std::string> lines = read_lines(input);
@@ -143,12 +167,26 @@ int run(const std::string& input, const std::string& output) {
   if (is3d) {
     start = gtsam::InitializePose3::initialize(*graph);
   } else {
+    // lago refuses a full (non-diagonal) noise model; such a file starts from lago on the
+    // diagonal models (with_diagonal_models), which is timed as the start.
+    bool diagonal_only = true;
+    for (const auto& factor : *graph) {
+      const auto between = boost::dynamic_pointer_cast<gtsam::BetweenFactor<gtsam::Pose2>>(factor);
+      if (between &&
+          !boost::dynamic_pointer_cast<gtsam::noiseModel::Diagonal>(between->noiseModel())) {
+        diagonal_only = false;
+        break;
+      }
+    }
+    const gtsam::NonlinearFactorGraph lago_graph =
+        diagonal_only ? *graph : with_diagonal_models(*graph);
+    if (!diagonal_only) start_name = "lago-diagonal";
     try {
-      start = gtsam::lago::initialize(*graph, true);
+      start = gtsam::lago::initialize(lago_graph, true);
     } catch (const std::out_of_range&) {
-      start_name = "lago-spanning-tree";
+      start_name += "-spanning-tree";
       start_start = Clock::now();
-      start = gtsam::lago::initialize(*graph, false);
+      start = gtsam::lago::initialize(lago_graph, false);
     }
   }
   const double start_s = seconds_since(start_start);
