@@ -25,8 +25,9 @@ enum class Algorithm : std::uint8_t {
   /// Gauss–Newton: LM with a trust region so large (1e16) that the damping is negligible
   /// and every accepted step is the Gauss–Newton step; a step that raises the cost is
   /// still rejected and the damping grows, i.e. a safeguarded Gauss–Newton. The default:
-  /// from the default starts it reaches the optimum in 2–4 iterations where LM (first
-  /// radius 1e4) takes 5–41 (bench/RESULTS.md "Solver policy").
+  /// from the default starts it reaches the optimum in 1–4 iterations on 16 of the 24
+  /// graphs measured, where LM (first radius 1e4) takes 5–41 (bench/RESULTS.md "Solver
+  /// policy").
   kGaussNewton,
 };
 const char* to_string(Algorithm algorithm);

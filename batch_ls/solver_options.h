@@ -20,8 +20,8 @@ ceres::Solver::Options ceres_solver_options(const BatchOptions& options);
 
 /// A step is practically undamped when the trust-region radius after it is at least this:
 /// LM's damping is then at most 1e-12 of the (Jacobi-scaled, hence unit) diagonal of JᵀJ.
-/// It must lie below the smallest eigenvalues of that scaled JᵀJ, which a long pose graph
-/// makes small: on killian.g2o LM with radii 1e8–1e10 still converges linearly (ratios of
+/// That damping must lie below the smallest eigenvalues of the scaled JᵀJ, which a long pose
+/// graph makes small: on killian.g2o LM with radii 1e8–1e10 still converges linearly (ratios of
 /// successive decreases 0.07–0.2), where Gauss–Newton's ratios fall to 1e-5.
 inline constexpr double kUndampedRadius = 1e12;
 
