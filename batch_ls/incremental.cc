@@ -293,9 +293,8 @@ void IncrementalSolver::resolve() {
                      ceres::TerminationTypeToString(summary.termination_type) +
                      "): " + summary.message));
   }
-  record.converged = summary.termination_type == ceres::CONVERGENCE || tail.reached();
-  record.termination = ceres::TerminationTypeToString(tail.reached() ? ceres::CONVERGENCE
-                                                                     : summary.termination_type);
+  record.converged = tail.termination(summary) == ceres::CONVERGENCE;
+  record.termination = ceres::TerminationTypeToString(tail.termination(summary));
   record.seconds = summary.total_time_in_seconds;
   resolves_.push_back(record);
   at_optimum_ = true;

@@ -291,11 +291,10 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   for (std::size_t k = 1; k < summary.iterations.size(); ++k) {
     if (summary.iterations[k].step_is_successful) ++result.successful_iterations;
   }
-  // The tail test is a convergence test of ours (Ceres calls a callback's stop USER_SUCCESS).
-  result.converged = summary.termination_type == ceres::CONVERGENCE || tail.reached();
-  result.termination = tail.reached() ? ceres::TerminationTypeToString(ceres::CONVERGENCE)
-                                      : ceres::TerminationTypeToString(summary.termination_type);
-  result.message = tail.reached() ? tail.message() : summary.message;
+  const ceres::TerminationType termination = tail.termination(summary);
+  result.converged = termination == ceres::CONVERGENCE;
+  result.termination = ceres::TerminationTypeToString(termination);
+  result.message = tail.message(summary);
   result.gradient_max_norm =
       summary.iterations.empty() ? 0.0 : summary.iterations.back().gradient_max_norm;
   result.seconds = summary.total_time_in_seconds;

@@ -46,6 +46,14 @@ class TailConvergence final : public ceres::IterationCallback {
   bool reached() const { return reached_; }
   /// What was met, in the words of Ceres' own messages; empty until reached().
   const std::string& message() const { return message_; }
+  /// How the solve ended, this test counted as the convergence test it is (Ceres calls a
+  /// callback's stop USER_SUCCESS), and Ceres' message or this test's.
+  ceres::TerminationType termination(const ceres::Solver::Summary& summary) const {
+    return reached_ ? ceres::CONVERGENCE : summary.termination_type;
+  }
+  const std::string& message(const ceres::Solver::Summary& summary) const {
+    return reached_ ? message_ : summary.message;
+  }
 
  private:
   double tolerance_;
