@@ -30,6 +30,7 @@ find_package(Ceres 2.1 REQUIRED)  # also defines SuiteSparse::CHOLMOD
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only Boost.Math (chi-square quantiles)
+include(cmake/StaticCli.cmake)
 
 # The BLAS of CHOLMOD's supernodal factorisation, i.e. of every batch iteration (bench/
 # RESULTS.md "The BLAS"): Debian's libceres names ATLAS' libf77blas.so.3 among its own
@@ -42,8 +43,11 @@ option(SMAP_BLAS_FIRST "Bind CHOLMOD's BLAS calls to the libblas.so.3 alternativ
 if(SMAP_BLAS_FIRST)
   find_library(SMAP_BLAS_LIBRARY NAMES libblas.so.3)
   if(SMAP_BLAS_LIBRARY)
-    add_link_options("LINKER:--push-state,--no-as-needed" "${SMAP_BLAS_LIBRARY}"
-                     "LINKER:--pop-state")
+    # Not for a target that links OpenBLAS statically (cmake/StaticCli.cmake).
+    set(_smap_shared_blas "$<NOT:$<BOOL:$<TARGET_PROPERTY:SMAP_STATIC_DEPENDENCIES>>>")
+    add_link_options("$<${_smap_shared_blas}:-Wl$<COMMA>--push-state$<COMMA>--no-as-needed>"
+                     "$<${_smap_shared_blas}:${SMAP_BLAS_LIBRARY}>"
+                     "$<${_smap_shared_blas}:-Wl$<COMMA>--pop-state>")
   else()
     message(STATUS "libblas.so.3 not found: CHOLMOD's BLAS is whatever libceres brings")
   endif()

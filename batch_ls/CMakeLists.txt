@@ -19,8 +19,13 @@ set_target_properties(smap_batch_ls PROPERTIES EXPORT_NAME batch_ls POSITION_IND
 target_include_directories(smap_batch_ls PUBLIC
   $<BUILD_INTERFACE:${SMAP_BUILD_INCLUDE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# CHOLMOD's headers only: its library comes with Ceres::ceres, shared or, for the `smap`
+# command, static (cmake/StaticCli.cmake), and naming SuiteSparse::CHOLMOD here would put
+# the shared one on every link line.
+target_include_directories(smap_batch_ls PRIVATE
+  $<TARGET_PROPERTY:SuiteSparse::CHOLMOD,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(smap_batch_ls
   PUBLIC smap::datasets smap::geometry Ceres::ceres
-  PRIVATE SuiteSparse::CHOLMOD ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:smap_warnings>)
+  PRIVATE ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:smap_warnings>)
 install(TARGETS smap_batch_ls EXPORT smapTargets)
 smap_install_headers(batch_ls)

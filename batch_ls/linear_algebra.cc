@@ -28,6 +28,24 @@ std::string family_of(const std::string& path, bool lapack) {
   return file;
 }
 
+/// The address of `name` in the object `info` describes, so that another loaded OpenBLAS
+/// does not answer: a shared BLAS is asked through its own handle (itself and what it
+/// loads: Debian's OpenBLAS libblas.so.3 calls into libopenblas.so.0), a BLAS linked into
+/// the program must define it there. Null if neither.
+void* symbol_of(const Dl_info& info, bool in_program, const char* name) {
+  void* handle =
+      in_program ? dlopen(nullptr, RTLD_LAZY) : dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD);
+  if (handle == nullptr) return nullptr;
+  void* address = dlsym(handle, name);
+  dlclose(handle);
+  Dl_info found{};
+  if (address != nullptr && in_program &&
+      (dladdr(address, &found) == 0 || found.dli_fbase != info.dli_fbase)) {
+    return nullptr;
+  }
+  return address;
+}
+
 LinearAlgebraLibrary find(const char* symbol, bool lapack) {
   LinearAlgebraLibrary library;
   library.symbol = symbol;
@@ -37,20 +55,26 @@ LinearAlgebraLibrary find(const char* symbol, bool lapack) {
     library.name = "none loaded";
     return library;
   }
+  // Linked into the program that holds this very function (cmake/StaticCli.cmake).
+  Dl_info self{};
+  library.linked_in = dladdr(reinterpret_cast<void*>(&linear_algebra_libraries), &self) != 0 &&
+                      self.dli_fbase == info.dli_fbase;
   std::error_code error;
-  const std::filesystem::path canonical = std::filesystem::canonical(info.dli_fname, error);
+  const std::filesystem::path canonical =
+      std::filesystem::canonical(library.linked_in ? "/proc/self/exe" : info.dli_fname, error);
   library.path = error ? std::string(info.dli_fname) : canonical.string();
-  library.name = family_of(library.path, lapack);
-  if (library.name == "OpenBLAS") {
-    // openblas_get_config() is OpenBLAS' own (version, build options, the core it runs on);
-    // looked up in the same object so that another loaded OpenBLAS does not answer.
-    void* handle = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD);
-    if (handle != nullptr) {
-      using Config = char* (*)();
-      if (const auto config = reinterpret_cast<Config>(dlsym(handle, "openblas_get_config"))) {
-        library.detail = config();
-      }
-      dlclose(handle);
+  using Config = char* (*)();
+  const auto config =
+      reinterpret_cast<Config>(symbol_of(info, library.linked_in, "openblas_get_config"));
+  library.name = config != nullptr ? "OpenBLAS" : family_of(library.path, lapack);
+  if (config != nullptr) {
+    // openblas_get_config() is OpenBLAS' own (version, build options, the core it runs on).
+    library.detail = config();
+    using Threads = int (*)();
+    if (const auto threads = reinterpret_cast<Threads>(
+            symbol_of(info, library.linked_in, "openblas_get_num_threads"))) {
+      const int n = threads();
+      library.detail += "; " + std::to_string(n) + (n == 1 ? " thread" : " threads");
     }
   }
   return library;
@@ -59,7 +83,7 @@ LinearAlgebraLibrary find(const char* symbol, bool lapack) {
 std::string describe(const LinearAlgebraLibrary& library) {
   std::string text = library.name;
   if (!library.detail.empty()) text += " (" + library.detail + ")";
-  if (!library.path.empty()) text += " " + library.path;
+  if (!library.path.empty()) text += (library.linked_in ? " linked into " : " ") + library.path;
   return text;
 }
 
@@ -76,12 +100,13 @@ bool set_blas_threads(int threads) {
       info.dli_fname == nullptr) {
     return false;
   }
-  void* handle = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD);
-  if (handle == nullptr) return false;
+  Dl_info self{};
+  const bool in_program = dladdr(reinterpret_cast<void*>(&set_blas_threads), &self) != 0 &&
+                          self.dli_fbase == info.dli_fbase;
   using SetThreads = void (*)(int);
-  const auto set = reinterpret_cast<SetThreads>(dlsym(handle, "openblas_set_num_threads"));
+  const auto set =
+      reinterpret_cast<SetThreads>(symbol_of(info, in_program, "openblas_set_num_threads"));
   if (set != nullptr) set(threads);
-  dlclose(handle);
   return set != nullptr;
 }
 

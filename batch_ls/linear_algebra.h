@@ -11,10 +11,11 @@
 namespace smap::batch_ls {
 
 struct LinearAlgebraLibrary {
-  std::string symbol;  ///< the symbol looked up, e.g. "dgemm_"
-  std::string path;    ///< the shared object defining it (symlinks resolved); empty if none
-  std::string name;    ///< "OpenBLAS", "ATLAS", "reference BLAS", "reference LAPACK", …
-  std::string detail;  ///< OpenBLAS' openblas_get_config() (version, core), else empty
+  std::string symbol;      ///< the symbol looked up, e.g. "dgemm_"
+  std::string path;        ///< the shared object defining it (symlinks resolved); empty if none
+  std::string name;        ///< "OpenBLAS", "ATLAS", "reference BLAS", "reference LAPACK", …
+  std::string detail;      ///< OpenBLAS' openblas_get_config() (version, core) and threads
+  bool linked_in = false;  ///< linked into the program (cmake/StaticCli.cmake), not shared
 };
 
 struct LinearAlgebraLibraries {

@@ -32,6 +32,7 @@ target_link_libraries(smap_cli_common
 
 add_executable(smap
   main.cc
+  blas_threads.cc
   info.cc
   solve.cc
   compare.cc
@@ -45,6 +46,11 @@ add_executable(smap
 target_link_libraries(smap PRIVATE smap_cli_common smap::runner smap::datasets smap_compare_study
                       smap_check_jacobians smap_sweep CLI11::CLI11 nlohmann_json::nlohmann_json
                       smap_warnings)
+# Ceres' dependencies and OpenBLAS linked in: ~11 ms less start-up (cmake/StaticCli.cmake).
+smap_link_static_dependencies(smap)
+if(SMAP_STATIC_CLI_READY)
+  set_property(SOURCE blas_threads.cc APPEND PROPERTY COMPILE_DEFINITIONS SMAP_STATIC_BLAS=1)
+endif()
 target_compile_definitions(smap PRIVATE
   SMAP_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/plot_report.py"
   SMAP_PAPER_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/plot_paper.py"

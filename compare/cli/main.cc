@@ -12,6 +12,7 @@
 #include <string>
 
 #include "smap/batch_ls/linear_algebra.h"
+#include "smap/compare/cli/blas_threads.h"
 #include "smap/compare/cli/command.h"
 #include "smap/compare/cli/common.h"
 #include "smap/datasets/parse_error.h"
@@ -26,7 +27,8 @@ int main(int argc, char** argv) {
         return "smap 0.1.0\nCeres " CERES_VERSION_STRING "\n" +
                smap::batch_ls::describe(smap::batch_ls::linear_algebra_libraries());
       }));
-  smap::batch_ls::use_default_blas_threads();
+  // Linked statically, OpenBLAS already runs one thread (compare/cli/blas_threads.h).
+  if (!smap::cli::restore_blas_environment()) smap::batch_ls::use_default_blas_threads();
   smap::cli::Action action;
   smap::cli::register_info(app, action);
   smap::cli::register_solve(app, action);

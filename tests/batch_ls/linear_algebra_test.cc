@@ -45,6 +45,9 @@ TEST(LinearAlgebra, OpenBlasThreadsAreSetInTheObjectDgemmBindsTo) {
   ASSERT_NE(get, nullptr);
   EXPECT_EQ(get(), 1);
   dlclose(handle);
+  const std::string detail = linear_algebra_libraries().blas.detail;
+  EXPECT_NE(detail.find("; 1 thread"), std::string::npos) << detail;
+  EXPECT_FALSE(libraries.blas.linked_in);  // the tests link the shared libraries
 }
 
 }  // namespace

@@ -45,12 +45,14 @@ class SmapCliTest : public ::testing::Test {
     return s.str();
   }
 
-  /// Runs `smap ARGS` (arguments already shell-quoted where needed).
-  Outcome run(const std::string& args) const {
+  /// Runs `smap ARGS` (arguments already shell-quoted where needed), under `env ENV` when
+  /// ENV is given (e.g. "-u OMP_NUM_THREADS OPENBLAS_NUM_THREADS=2").
+  Outcome run(const std::string& args, const std::string& env = "") const {
     const fs::path out = dir_ / "stdout";
     const fs::path err = dir_ / "stderr";
-    const std::string command = std::string("'") + SMAP_EXECUTABLE + "' " + args + " >'" +
-                                out.string() + "' 2>'" + err.string() + "'";
+    const std::string command = (env.empty() ? std::string() : "env " + env + " ") + "'" +
+                                SMAP_EXECUTABLE + "' " + args + " >'" + out.string() + "' 2>'" +
+                                err.string() + "'";
     const int status = std::system(command.c_str());
     Outcome r;
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -5,4 +5,8 @@ smap_add_cli_test_suite(smap_cli_tests
     info_test.cc
     simulate_test.cc
     solve_compare_test.cc
+    version_test.cc
   LIBS nlohmann_json::nlohmann_json smap::datasets)
+if(SMAP_STATIC_CLI_READY)
+  set_property(SOURCE version_test.cc APPEND PROPERTY COMPILE_DEFINITIONS SMAP_CLI_STATIC_BLAS=1)
+endif()
