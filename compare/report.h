@@ -96,7 +96,7 @@ void write_report_dir(const ComparisonReport& report, const std::string& dir);
 std::string format_table(const ComparisonReport& report);
 
 /// Writes `content` to `path` through a temporary file in the same directory and a rename
-/// (datasets::write_text_file: synced, termination signals blocked until the rename, so
+/// (datasets::write_text_file: termination signals blocked until the rename, so
 /// neither a failure nor SIGINT/SIGTERM leaves a temporary file or half a report).
 /// Throws std::runtime_error naming the path on failure.
 void write_file_atomically(const std::string& path, const std::string& content);

@@ -267,8 +267,11 @@ void write_text_file(const std::string& path, std::string_view text) {
   }
 
   // A temporary file in the target's directory (same file system, so rename() is atomic),
-  // created exclusively; the umask applies to its mode as to any new file, and a file it
-  // replaces passes on its permission bits.
+  // renamed over the target once complete: a process that ends in the middle leaves the
+  // old file whole. It is not fsync()ed: that is durability against a crash of the system,
+  // not of the process, and cost 1-5 ms a file (up to a fifth of a small graph's `smap
+  // solve -o`; bench/RESULTS.md "Process start"). Created exclusively; the umask applies to its
+  // mode as to any new file, and a file it replaces passes on its permission bits.
   static std::atomic<unsigned> counter{0};
   const SignalsBlocked blocked;  // from here until the temporary file is renamed or removed
   std::string temp;
@@ -298,7 +301,6 @@ void write_text_file(const std::string& path, std::string_view text) {
     }
     done += static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0) fail("sync");
   if (::close(fd) != 0) {
     const int error = errno;
     ::unlink(temp.c_str());
