@@ -1,9 +1,9 @@
 #include "smap/batch_ls/initialization.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/CholmodSupport>
 #include <Eigen/LU>
 #include <Eigen/SVD>
-#include <Eigen/SparseCholesky>
 #include <cmath>
 #include <deque>
 #include <optional>
@@ -58,13 +58,22 @@ class NormalEquations {
   // Templates over the block's type: the blocks are fixed-size (1×1 to 3×3), and a dynamic
   // argument would allocate for every edge (rotation-first on intel.g2o spent a third of its
   // instructions in malloc and free; bench/RESULTS.md "Outside the solver").
+  // Only the lower triangle is kept: the factorisation reads no other.
   template <typename Derived>
   void add_block(int row, int col, const Eigen::MatrixBase<Derived>& M) {
     for (Eigen::Index r = 0; r < M.rows(); ++r) {
       for (Eigen::Index c = 0; c < M.cols(); ++c) {
-        triplets_.emplace_back(row + static_cast<int>(r), col + static_cast<int>(c), M(r, c));
+        const int i = row + static_cast<int>(r);
+        const int j = col + static_cast<int>(c);
+        if (i >= j) triplets_.emplace_back(i, j, M(r, c));
       }
     }
+  }
+  // Room for `terms` pairwise terms over blocks of `block` unknowns: two lower-triangular
+  // diagonal blocks and one full off-diagonal block each.
+  void reserve(std::size_t terms, int block) {
+    const auto n = static_cast<std::size_t>(block);
+    triplets_.reserve(terms * (n * (n + 1) + n * n));
   }
   template <typename Derived>
   void add_rhs(int row, const Eigen::MatrixBase<Derived>& v) {
@@ -77,11 +86,20 @@ class NormalEquations {
     if (size_ == 0) return Eigen::MatrixXd(0, b_.cols());
     Eigen::SparseMatrix<double> H(size_, size_);
     H.setFromTriplets(triplets_.begin(), triplets_.end());
-    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
-    if (ldlt.info() != Eigen::Success || ldlt.vectorD().minCoeff() <= 0.0) {
+    // CHOLMOD's simplicial LLᵀ on the AMD ordering alone (as Ceres orders the solve's own
+    // systems). Eigen's SimplicialLDLT took twice as long for the whole start on killian
+    // and input_M3500 (0.056 s against 0.025 s, 0.044 s against 0.021 s), most of it
+    // forming H + Hᵀ for its AMD (perf); CHOLMOD's own choice of a supernodal factor was
+    // slower than the simplicial one on sphere2500 (0.115 s against 0.088 s) and smallGrid3D.
+    Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower> cholesky;
+    cholesky.cholmod().nmethods = 1;
+    cholesky.cholmod().method[0].ordering = CHOLMOD_AMD;
+    cholesky.setMode(Eigen::CholmodSimplicialLLt);
+    cholesky.compute(H);
+    if (cholesky.info() != Eigen::Success) {
       throw std::runtime_error(std::string(method_) + ": the " + what + " system is singular");
     }
-    Eigen::MatrixXd x = ldlt.solve(b_);
+    Eigen::MatrixXd x = cholesky.solve(b_);
     if (!x.allFinite()) {
       throw std::runtime_error(std::string(method_) + ": the " + what +
                                " system has no finite solution");
@@ -340,6 +358,7 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     }
   }
   NormalEquations angles(headings, kRotationFirst);
+  angles.reserve(graph.num_edges(), 1);
   const auto scalar = [](double v) { return Vec<1>::Constant(v); };
   const Mat<1> one = Mat<1>::Identity();
   for (const Edge& edge : graph.edges()) {
@@ -374,6 +393,7 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     }
   }
   NormalEquations translations(positions, kRotationFirst);
+  translations.reserve(graph.num_edges(), 2);
   const auto t = [&](std::size_t i) -> Vec<2> { return x[i].head<2>(); };
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
@@ -551,6 +571,7 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
     return pose3_value(x[i]).rotation().transpose();
   };
   NormalEquations rotations(rotation_unknowns, kChordal, 3);
+  rotations.reserve(graph.num_edges(), 3);
   const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
@@ -598,6 +619,7 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
     }
   }
   NormalEquations translations(positions, kChordal);
+  translations.reserve(graph.num_edges(), 3);
   const auto t = [&](std::size_t i) -> Vec<3> { return x[i].head<3>(); };
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
