@@ -550,6 +550,19 @@ def blas_of(executable):
     return ", ".join(sorted(set(found))) or "none linked"
 
 
+def smap_blas(executable):
+    """The BLAS and LAPACK line of `smap --version` (linked in, or the shared objects bound)."""
+    try:
+        out = subprocess.run([executable, "--version"], capture_output=True, text=True,
+                             timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    for line in out.splitlines():
+        if line.startswith("BLAS "):
+            return line
+    return "unknown"
+
+
 def machine_lines(command, seconds, exes, load_before):
     cpu = "unknown"
     try:
@@ -572,8 +585,8 @@ def machine_lines(command, seconds, exes, load_before):
         f"Machine: {cpu}, {os.cpu_count()} cores, {mem}, {platform.system()} {platform.release()}; load "
         f"average {load_before} before, {load_after} after (a shared machine: read absolute times "
         "as indicative, the ratios of one run as meaningful).",
-        f"BLAS and LAPACK as loaded by smap: {blas_of(exes['smap'])}"
-        + (f"; by g2o: {blas_of(exes['g2o'])}" if exes.get("g2o") else "") + ".",
+        f"smap's `--version`: {smap_blas(exes['smap'])}"
+        + (f"; BLAS and LAPACK g2o links (ldd): {blas_of(exes['g2o'])}" if exes.get("g2o") else "") + ".",
         f"Peers: {present or 'none found'} (docs/BENCH.md says how they were built).",
         "",
     ]

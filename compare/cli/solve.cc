@@ -78,7 +78,8 @@ int run_solve(const SolveOptions& o) {
   // Scoring every iterate with the shared chi² only feeds the progress lines: with -q it
   // was 4% of a small solve's instructions (intel.g2o, callgrind; bench/RESULTS.md).
   options.batch.trace_chi2 = !o.flags.quiet;
-  const datasets::Graph graph = o.input.read(o.path);
+  // Not const: a run that keeps every node writes the graph itself at its estimate.
+  datasets::Graph graph = o.input.read(o.path);
   throw_if_interrupted();
   resolve_initial_guess(o.flags, graph, options);
 
@@ -167,7 +168,14 @@ int run_solve(const SolveOptions& o) {
 
   throw_if_interrupted();
   if (!o.output.empty()) {
-    datasets::write_graph(kept_graph(graph, run), o.output, datasets::Format::kG2o);
+    if (run.kept.empty()) {
+      // Every node kept: its values replaced, where a copy of the graph would revalidate
+      // every edge (a twentieth of intel.g2o's whole `smap solve -o`; perf).
+      graph.set_values(run.estimate);
+      datasets::write_graph(graph, o.output, datasets::Format::kG2o);
+    } else {
+      datasets::write_graph(kept_graph(graph, run), o.output, datasets::Format::kG2o);
+    }
     std::printf("wrote       %s\n", o.output.c_str());
   }
   throw_if_interrupted();
