@@ -48,6 +48,9 @@ if(SMAP_STATIC_CLI)
   endif()
 endif()
 
+# For scripts/quickstart, which installs every archive above and checks that they were used.
+set(SMAP_STATIC_CLI_LINKED ${SMAP_STATIC_CLI_READY} CACHE INTERNAL "smap links statically")
+
 if(SMAP_STATIC_CLI_READY)
   get_target_property(_smap_ceres_shared Ceres::ceres INTERFACE_LINK_LIBRARIES)
   # In link order: glog and gflags, SuiteSparse (SPQR and CHOLMOD before the orderings
