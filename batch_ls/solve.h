@@ -70,7 +70,13 @@ struct BatchOptions {
   ProblemOptions problem;  ///< cost family, robust losses, gauge, exact-constraint weight
   Algorithm algorithm = Algorithm::kGaussNewton;
   SparseLibrary sparse_library = SparseLibrary::kSuiteSparse;
-  int num_threads = 2;
+  /// Ceres' threads for the evaluation and JᵀJ (the factorisation is CHOLMOD's, on one
+  /// BLAS thread). One was faster than two on a 2-core machine on 10 of 14 shared graphs
+  /// and as fast on the other four (input_INTEL 161 → 129 ms, input_MITb 37 → 33 ms,
+  /// ais2klinik 363 → 335 ms; tinyGrid3D and the three spheres within noise; bench/
+  /// RESULTS.md "Ceres' threads"): the second thread's hand-offs cost more than it
+  /// computes on pose graphs.
+  int num_threads = 1;
   /// Iteration cap; hitting it is reported (converged = false), never silent.
   int max_iterations = 1000;
   double max_seconds = 1e9;

@@ -501,8 +501,8 @@ def tables(records, reps):
     lines += [
         "",
         "CPU time (user + system) of each process, median over the same runs: on a loaded machine "
-        "it moves less than the wall time. smap's solver runs two threads (batch_ls/solve.h), the "
-        "Ceres examples, g2o (without OpenMP) and GTSAM (without TBB) one; all of them factorise on "
+        "it moves less than the wall time. smap's solver runs one thread (batch_ls/solve.h), as do the "
+        "Ceres examples, g2o (without OpenMP) and GTSAM (without TBB); all of them factorise on "
         "the BLAS named above. GTSAM's figure is its whole process here.",
         "",
         "| dataset | smap CPU s | Ceres example CPU s | smap/Ceres | g2o CPU s | smap/g2o | "

@@ -108,7 +108,11 @@ TEST(Solve, LinearProblemOptimumIsTheDenseNormalEquationsSolution) {
       if (column[i] < 0) continue;
       worst = std::max(worst, (result.estimate[i] - l.segment<2>(column[i])).cwiseAbs().maxCoeff());
     }
-    EXPECT_LT(worst, 1e-9) << to_string(algorithm);
+    // LM's steps are damped, and it stops once a step no longer changes the cost in double
+    // precision (|Δcost| = 0 ≤ ftol = 0): 4e-9 from the closed form here with one Ceres
+    // thread, against 3e-15 for the undamped steps of Gauss–Newton and dogleg.
+    const double bound = algorithm == Algorithm::kLevenbergMarquardt ? 1e-8 : 1e-12;
+    EXPECT_LT(worst, bound) << to_string(algorithm) << ": " << result.message;
   }
 }
 
