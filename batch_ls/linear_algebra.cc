@@ -46,6 +46,14 @@ void* symbol_of(const Dl_info& info, bool in_program, const char* name) {
   return address;
 }
 
+/// Whether the object `info` describes is the one that holds this code, i.e. the BLAS is
+/// linked into the program (cmake/StaticCli.cmake) rather than a shared object.
+bool in_this_program(const Dl_info& info) {
+  Dl_info self{};
+  return dladdr(reinterpret_cast<void*>(&in_this_program), &self) != 0 &&
+         self.dli_fbase == info.dli_fbase;
+}
+
 LinearAlgebraLibrary find(const char* symbol, bool lapack) {
   LinearAlgebraLibrary library;
   library.symbol = symbol;
@@ -55,10 +63,7 @@ LinearAlgebraLibrary find(const char* symbol, bool lapack) {
     library.name = "none loaded";
     return library;
   }
-  // Linked into the program that holds this very function (cmake/StaticCli.cmake).
-  Dl_info self{};
-  library.linked_in = dladdr(reinterpret_cast<void*>(&linear_algebra_libraries), &self) != 0 &&
-                      self.dli_fbase == info.dli_fbase;
+  library.linked_in = in_this_program(info);
   std::error_code error;
   const std::filesystem::path canonical =
       std::filesystem::canonical(library.linked_in ? "/proc/self/exe" : info.dli_fname, error);
@@ -100,12 +105,9 @@ bool set_blas_threads(int threads) {
       info.dli_fname == nullptr) {
     return false;
   }
-  Dl_info self{};
-  const bool in_program = dladdr(reinterpret_cast<void*>(&set_blas_threads), &self) != 0 &&
-                          self.dli_fbase == info.dli_fbase;
   using SetThreads = void (*)(int);
-  const auto set =
-      reinterpret_cast<SetThreads>(symbol_of(info, in_program, "openblas_set_num_threads"));
+  const auto set = reinterpret_cast<SetThreads>(
+      symbol_of(info, in_this_program(info), "openblas_set_num_threads"));
   if (set != nullptr) set(threads);
   return set != nullptr;
 }
