@@ -33,6 +33,7 @@ target_link_libraries(smap_cli_common
 add_executable(smap
   main.cc
   blas_threads.cc
+  heap.cc
   info.cc
   solve.cc
   compare.cc

@@ -15,9 +15,12 @@
 #include "smap/compare/cli/blas_threads.h"
 #include "smap/compare/cli/command.h"
 #include "smap/compare/cli/common.h"
+#include "smap/compare/cli/heap.h"
 #include "smap/datasets/parse_error.h"
 
 int main(int argc, char** argv) {
+  // Before anything large is allocated (compare/cli/heap.h).
+  smap::cli::reserve_heap();
   CLI::App app{
       "smap: the stochastic map of Smith, Self & Cheeseman against the full batch optimum"};
   app.require_subcommand(1);
@@ -25,7 +28,8 @@ int main(int argc, char** argv) {
   app.set_version_flag(
       "--version", std::function<std::string()>([] {
         return "smap 0.1.0\nCeres " CERES_VERSION_STRING "\n" +
-               smap::batch_ls::describe(smap::batch_ls::linear_algebra_libraries());
+               smap::batch_ls::describe(smap::batch_ls::linear_algebra_libraries()) + "\nheap " +
+               smap::cli::describe(smap::cli::heap_reservation());
       }));
   // Linked statically, OpenBLAS already runs one thread (compare/cli/blas_threads.h).
   if (!smap::cli::restore_blas_environment()) smap::batch_ls::use_default_blas_threads();

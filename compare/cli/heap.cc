@@ -1,0 +1,102 @@
+#include "smap/compare/cli/heap.h"
+
+#include <malloc.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <utility>
+
+namespace smap::cli {
+
+namespace {
+
+// 1 GiB of address space: every shared graph solves within it (city10000 peaks at 64 MB);
+// a larger run grows the heap past it as before, in 4 KiB pages.
+constexpr std::size_t kReserveBytes = std::size_t{1} << 30;
+// glibc's ceiling for M_MMAP_THRESHOLD on 64-bit (HEAP_MAX_SIZE / 2); larger buffers are
+// still mapped on their own.
+constexpr int kMmapThresholdBytes = 32 << 20;
+constexpr int kDefaultTopPadBytes = 128 << 10;  // glibc's DEFAULT_TOP_PAD
+
+HeapReservation& state() {
+  static HeapReservation reservation{false, false, "reserve_heap() not called"};
+  return reservation;
+}
+
+HeapReservation not_reserved(std::string why) { return {false, false, std::move(why)}; }
+
+HeapReservation reserve() {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return not_reserved("a sanitizer's allocator");
+#else
+  if (std::getenv("GLIBC_TUNABLES") != nullptr) return not_reserved("GLIBC_TUNABLES is set");
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    return not_reserved("an address-space limit (ulimit -v) is set");
+  }
+  // Freed memory stays in the heap (trimmed back to the kernel, it would be faulted in
+  // again), and buffers up to 32 MiB come from it instead of a mapping of their own.
+  if (::mallopt(M_TRIM_THRESHOLD, INT_MAX) == 0 ||
+      ::mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes) == 0 ||
+      ::mallopt(M_TOP_PAD, static_cast<int>(kReserveBytes)) == 0) {
+    return not_reserved("mallopt() refused");
+  }
+  auto* const before = static_cast<char*>(::sbrk(0));
+  // An allocation larger than the heap's free top makes glibc extend the heap by the
+  // request plus M_TOP_PAD; volatile keeps the compiler from eliding the pair.
+  void* volatile probe = std::malloc(std::size_t{256} << 10);
+  const bool allocated = probe != nullptr;
+  std::free(probe);
+  ::mallopt(M_TOP_PAD, kDefaultTopPadBytes);
+  auto* const after = static_cast<char*>(::sbrk(0));
+  if (!allocated || after - before < static_cast<std::ptrdiff_t>(kReserveBytes)) {
+    return not_reserved("the kernel refused to grow the heap by 1 GiB");
+  }
+  const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const std::uintptr_t first = (reinterpret_cast<std::uintptr_t>(before) + page - 1) & ~(page - 1);
+  const std::uintptr_t end = reinterpret_cast<std::uintptr_t>(after);
+  // EINVAL where the kernel has no transparent huge pages: the heap stays reserved, and
+  // still spares the re-faulting of buffers freed and allocated again.
+  if (::madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE) != 0) {
+    return {true, false, std::string("madvise(MADV_HUGEPAGE): ") + std::strerror(errno)};
+  }
+  return {true, true, ""};
+#endif
+}
+
+std::string transparent_huge_page_mode() {
+  std::ifstream in("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string line;
+  if (!std::getline(in, line)) return "unknown";
+  const std::size_t open = line.find('[');
+  const std::size_t close = line.find(']', open);
+  if (open == std::string::npos || close == std::string::npos) return "unknown";
+  return line.substr(open + 1, close - open - 1);
+}
+
+}  // namespace
+
+HeapReservation reserve_heap() {
+  static const bool once = (state() = reserve(), true);
+  static_cast<void>(once);
+  return state();
+}
+
+const HeapReservation& heap_reservation() { return state(); }
+
+std::string describe(const HeapReservation& reservation) {
+  if (!reservation.reserved) return "not reserved (" + reservation.why_not + ")";
+  if (!reservation.huge_pages) return "1 GiB reserved, 4 KiB pages (" + reservation.why_not + ")";
+  return "1 GiB reserved, MADV_HUGEPAGE (transparent huge pages: " + transparent_huge_page_mode() +
+         ")";
+}
+
+}  // namespace smap::cli

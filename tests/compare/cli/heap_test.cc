@@ -1,0 +1,84 @@
+// The `smap` command reserves its heap once, in transparent huge pages (compare/cli/heap.h):
+// `smap --version` says so, the reservation stays out of the way of an address-space
+// limit and of the user's own GLIBC_TUNABLES, costs no resident memory, and leaves every
+// result as it was.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "smap/tests/compare/cli_support.h"
+
+namespace smap::cli {
+namespace {
+
+using SmapHeap = testing::SmapCliTest;
+using testing::Outcome;
+
+/// The "heap …" line of `smap --version`.
+std::string heap_of(const Outcome& r) {
+  const std::size_t at = r.out.find("\nheap ");
+  if (at == std::string::npos) return "";
+  return r.out.substr(at + 1, r.out.find('\n', at + 1) - at - 1);
+}
+
+/// A value of smap solve's summary: the text after "KEY " up to the line's end.
+std::string summary_value(const std::string& out, const std::string& key) {
+  const std::size_t at = out.find("\n" + key + " ");
+  if (at == std::string::npos) return "";
+  const std::size_t from = out.find_first_not_of(' ', at + key.size() + 1);
+  return out.substr(from, out.find('\n', from) - from);
+}
+
+// A loop of four poses: small, so the reserved gibibyte is nearly all untouched.
+constexpr const char* kLoop =
+    "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.1 0 1.6\nVERTEX_SE2 2 1 1 3.1\nVERTEX_SE2 3 0 0.9 -1.5\n"
+    "EDGE_SE2 0 1 1 0 1.5708 100 0 0 100 0 400\nEDGE_SE2 1 2 1.2 0.1 1.5 100 0 0 100 0 400\n"
+    "EDGE_SE2 2 3 0.9 -0.1 1.6 100 0 0 100 0 400\nEDGE_SE2 3 0 1.05 0.05 1.62 100 0 0 100 0 400\n";
+
+TEST_F(SmapHeap, VersionSaysWhetherTheHeapIsReserved) {
+  const std::string heap = heap_of(run("--version", "-u GLIBC_TUNABLES"));
+#if SMAP_CLI_SANITIZED
+  EXPECT_EQ(heap, "heap not reserved (a sanitizer's allocator)");
+#else
+  // The advice itself depends on the kernel; the reservation does not.
+  EXPECT_EQ(heap.rfind("heap 1 GiB reserved, ", 0), 0u) << heap;
+#endif
+}
+
+TEST_F(SmapHeap, LeavesAnAddressSpaceLimitAndTheUsersTunablesAlone) {
+#if SMAP_CLI_SANITIZED
+  GTEST_SKIP() << "the sanitizer's allocator is never reserved";
+#endif
+  // prlimit (util-linux) sets RLIMIT_AS for the command it runs, as `ulimit -v` does.
+  const Outcome limited = run("--version", "-u GLIBC_TUNABLES prlimit --as=4294967296");
+  ASSERT_EQ(limited.exit_code, 0) << limited.err;
+  EXPECT_EQ(heap_of(limited), "heap not reserved (an address-space limit (ulimit -v) is set)");
+  const Outcome tuned = run("--version", "GLIBC_TUNABLES=glibc.malloc.tcache_count=7");
+  ASSERT_EQ(tuned.exit_code, 0) << tuned.err;
+  EXPECT_EQ(heap_of(tuned), "heap not reserved (GLIBC_TUNABLES is set)");
+}
+
+TEST_F(SmapHeap, TheReservationCostsNoResidentMemoryAndChangesNoResult) {
+  const std::string graph = write("loop.g2o", kLoop);
+  // From the file's values, which are off: the solver iterates.
+  const std::string args = "solve '" + graph + "' --solver batch --init file";
+  const Outcome reserved = run(args, "-u GLIBC_TUNABLES");
+  const Outcome plain = run(args, "GLIBC_TUNABLES=glibc.malloc.tcache_count=7");
+  ASSERT_EQ(reserved.exit_code, 0) << reserved.err;
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  // The same allocations in the same order: the optimum to every printed digit.
+  const std::string chi2 = summary_value(reserved.out, "chi2");
+  ASSERT_FALSE(chi2.empty()) << reserved.out;
+  EXPECT_EQ(chi2, summary_value(plain.out, "chi2"));
+  EXPECT_NE(summary_value(reserved.out, "iterations").rfind("0 ", 0), 0u) << reserved.out;
+  EXPECT_EQ(summary_value(reserved.out, "iterations"), summary_value(plain.out, "iterations"));
+  // Peak resident memory counts touched pages only: far below the 1 GiB reserved, and
+  // within a few huge pages of the run without it.
+  const double peak = std::stod(summary_value(reserved.out, "peak memory"));
+  const double plain_peak = std::stod(summary_value(plain.out, "peak memory"));
+  EXPECT_LT(peak, 100.0) << reserved.out;
+  EXPECT_LT(peak, plain_peak + 16.0) << reserved.out << plain.out;
+}
+
+}  // namespace
+}  // namespace smap::cli
