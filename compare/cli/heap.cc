@@ -26,6 +26,36 @@ constexpr std::size_t kReserveBytes = std::size_t{1} << 30;
 constexpr int kMmapThresholdBytes = 32 << 20;
 constexpr int kDefaultTopPadBytes = 128 << 10;  // glibc's DEFAULT_TOP_PAD
 
+// The kernel backs a whole, aligned stretch of this size with one huge page.
+std::uintptr_t huge_page_bytes() {
+  std::ifstream in("/sys/kernel/mm/transparent_hugepage/hpage_pmd_size");
+  unsigned long long bytes = 0;
+  if (in >> bytes && bytes >= 4096 && (bytes & (bytes - 1)) == 0) return bytes;
+  return std::uintptr_t{2} << 20;
+}
+
+// The heap's free top starts where the heap ended before the reservation, rarely on a huge
+// page's boundary, and the stretch up to the first boundary would be faulted in 4 KiB at a
+// time (350 of intel_943's 560 faults). A block that ends exactly on the boundary, taken
+// once and never touched (malloc writes only the header, in a page already in use), moves
+// the free top there. glibc's chunks: a 16-byte header before the pointer malloc returns,
+// and malloc(n) takes n + 8 rounded up to 16 bytes.
+void align_free_top(std::uintptr_t boundary) {
+  constexpr std::uintptr_t kHeader = 2 * sizeof(std::size_t);
+  void* volatile probe = std::malloc(std::size_t{256} << 10);  // from the top: no bin holds one
+  if (probe == nullptr) return;
+  const std::uintptr_t top = reinterpret_cast<std::uintptr_t>(probe) - kHeader;
+  std::free(probe);
+  const std::uintptr_t aligned = (top + 2 * kHeader + boundary - 1) & ~(boundary - 1);
+  static void* spacer = nullptr;  // kept for the life of the process
+  spacer = std::malloc(aligned - top - sizeof(std::size_t));
+  // Anything else than the probe's place means the layout is not as assumed: undo.
+  if (spacer != probe) {
+    std::free(spacer);
+    spacer = nullptr;
+  }
+}
+
 HeapReservation& state() {
   static HeapReservation reservation{false, false, "reserve_heap() not called"};
   return reservation;
@@ -68,6 +98,7 @@ HeapReservation reserve() {
   if (::madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE) != 0) {
     return {true, false, std::string("madvise(MADV_HUGEPAGE): ") + std::strerror(errno)};
   }
+  align_free_top(huge_page_bytes());
   return {true, true, ""};
 #endif
 }
