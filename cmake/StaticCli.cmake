@@ -33,7 +33,7 @@ if(SMAP_STATIC_CLI)
       list(APPEND _smap_missing ${_var})
     endif()
   endforeach()
-  foreach(_lib gfortran quadmath gomp)
+  foreach(_lib gfortran quadmath gomp gcc_eh)
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${_lib}.a
                     OUTPUT_VARIABLE SMAP_STATIC_${_lib} OUTPUT_STRIP_TRAILING_WHITESPACE)
     if(NOT IS_ABSOLUTE "${SMAP_STATIC_${_lib}}" OR NOT EXISTS "${SMAP_STATIC_${_lib}}")
@@ -55,8 +55,12 @@ if(SMAP_STATIC_CLI_READY)
   get_target_property(_smap_ceres_shared Ceres::ceres INTERFACE_LINK_LIBRARIES)
   # In link order: glog and gflags, SuiteSparse (SPQR and CHOLMOD before the orderings
   # they call), then LAPACK and the BLAS of OpenBLAS and the Fortran runtime they need.
+  # GCC's unwinder (libgcc_eh.a) comes before glog's libunwind.so, which exports the same
+  # _Unwind_* functions: bound to those, every C++ exception (CLI11 ends --version with
+  # one) was unwound by libunwind, two sigprocmask calls a frame (480 for --version).
   set(_smap_ceres_static
-      Threads::Threads ${SMAP_STATIC_glog} ${SMAP_STATIC_gflags} ${SMAP_SHARED_unwind}
+      Threads::Threads -Wl,-u,_Unwind_RaiseException ${SMAP_STATIC_gcc_eh}
+      ${SMAP_STATIC_glog} ${SMAP_STATIC_gflags} ${SMAP_SHARED_unwind}
       ${SMAP_STATIC_spqr} ${SMAP_STATIC_cxsparse} ${SMAP_STATIC_cholmod} ${SMAP_STATIC_amd}
       ${SMAP_STATIC_camd} ${SMAP_STATIC_ccolamd} ${SMAP_STATIC_colamd}
       ${SMAP_STATIC_suitesparseconfig} ${SMAP_SHARED_metis} ${SMAP_STATIC_openblas}
