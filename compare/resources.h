@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <fstream>
+#include <functional>
 #include <string>
 
 namespace smap::compare {
@@ -19,8 +20,21 @@ inline double process_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+/// What reset_peak_rss() calls first to hand memory the allocator holds free back to the
+/// kernel. Empty by default: glibc's defaults unmap large blocks when they are freed and
+/// trim the heap's top. A program that keeps its freed memory sets its own (the `smap`
+/// command, whose heap never shrinks by itself: compare/cli/heap.h).
+inline std::function<void()>& free_memory_release() {
+  static std::function<void()> release;
+  return release;
+}
+
 /// Resets the kernel's peak-RSS mark to the current RSS; false where not supported.
+/// Where the program keeps freed memory, it goes back to the kernel first: resident, it
+/// would count in the next run's peak (a batch solve after the EKF on input_M3500: 463 MB
+/// instead of 29 MB).
 inline bool reset_peak_rss() {
+  if (free_memory_release()) free_memory_release()();
   std::ofstream f("/proc/self/clear_refs");
   if (!f) return false;
   f << "5";

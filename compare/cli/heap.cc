@@ -1,5 +1,7 @@
 #include "smap/compare/cli/heap.h"
 
+#include "smap/compare/resources.h"
+
 #include <malloc.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -40,6 +42,10 @@ std::uintptr_t huge_page_bytes() {
 // once and never touched (malloc writes only the header, in a page already in use), moves
 // the free top there. glibc's chunks: a 16-byte header before the pointer malloc returns,
 // and malloc(n) takes n + 8 rounded up to 16 bytes.
+HeapReservation not_reserved(std::string why) { return {false, false, std::move(why)}; }
+
+void* spacer = nullptr;  // the block align_free_top() keeps for the life of the process
+
 void align_free_top(std::uintptr_t boundary) {
   constexpr std::uintptr_t kHeader = 2 * sizeof(std::size_t);
   void* volatile probe = std::malloc(std::size_t{256} << 10);  // from the top: no bin holds one
@@ -47,7 +53,6 @@ void align_free_top(std::uintptr_t boundary) {
   const std::uintptr_t top = reinterpret_cast<std::uintptr_t>(probe) - kHeader;
   std::free(probe);
   const std::uintptr_t aligned = (top + 2 * kHeader + boundary - 1) & ~(boundary - 1);
-  static void* spacer = nullptr;  // kept for the life of the process
   spacer = std::malloc(aligned - top - sizeof(std::size_t));
   // Anything else than the probe's place means the layout is not as assumed: undo.
   if (spacer != probe) {
@@ -56,27 +61,10 @@ void align_free_top(std::uintptr_t boundary) {
   }
 }
 
-HeapReservation& state() {
-  static HeapReservation reservation{false, false, "reserve_heap() not called"};
-  return reservation;
-}
-
-HeapReservation not_reserved(std::string why) { return {false, false, std::move(why)}; }
-
-HeapReservation reserve() {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  return not_reserved("a sanitizer's allocator");
-#else
-  if (std::getenv("GLIBC_TUNABLES") != nullptr) return not_reserved("GLIBC_TUNABLES is set");
-  rlimit limit{};
-  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
-    return not_reserved("an address-space limit (ulimit -v) is set");
-  }
-  // Freed memory stays in the heap (trimmed back to the kernel, it would be faulted in
-  // again), and buffers up to 32 MiB come from it instead of a mapping of their own.
-  if (::mallopt(M_TRIM_THRESHOLD, INT_MAX) == 0 ||
-      ::mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes) == 0 ||
-      ::mallopt(M_TOP_PAD, static_cast<int>(kReserveBytes)) == 0) {
+// Grows the heap by the stretch, advises it and aligns its free top; M_TOP_PAD is back at
+// glibc's default afterwards.
+HeapReservation grow_and_advise() {
+  if (::mallopt(M_TOP_PAD, static_cast<int>(kReserveBytes)) == 0) {
     return not_reserved("mallopt() refused");
   }
   auto* const before = static_cast<char*>(::sbrk(0));
@@ -100,6 +88,51 @@ HeapReservation reserve() {
   }
   align_free_top(huge_page_bytes());
   return {true, true, ""};
+}
+
+// compare::reset_peak_rss() before each run: from the second on, the memory the runs before
+// freed goes back to the kernel (malloc_trim: the heap shrinks to what is in use, and its
+// free chunks are dropped with MADV_DONTNEED), and a fresh stretch is reserved, so that a
+// run's peak does not count what an earlier one freed (a batch solve after the EKF on
+// input_M3500: 462 MB, not 29) and every run starts from the same kind of heap. Before the
+// first run the free memory is the reader's, which glibc's defaults keep as well; dropping
+// it would only make the solver fault those pages in again, 4 KiB at a time.
+void renew() {
+  static bool first = true;
+  if (first) {
+    first = false;
+    return;
+  }
+  std::free(spacer);
+  spacer = nullptr;
+  ::malloc_trim(0);
+  static_cast<void>(grow_and_advise());  // refused: the heap grows as glibc's defaults say
+}
+
+HeapReservation& state() {
+  static HeapReservation reservation{false, false, "reserve_heap() not called"};
+  return reservation;
+}
+
+HeapReservation reserve() {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return not_reserved("a sanitizer's allocator");
+#else
+  if (std::getenv("GLIBC_TUNABLES") != nullptr) return not_reserved("GLIBC_TUNABLES is set");
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    return not_reserved("an address-space limit (ulimit -v) is set");
+  }
+  // Freed memory stays in the heap (trimmed back to the kernel, it would be faulted in
+  // again; compare::reset_peak_rss() hands it back between runs), and buffers up to
+  // 32 MiB come from it instead of a mapping of their own.
+  if (::mallopt(M_TRIM_THRESHOLD, INT_MAX) == 0 ||
+      ::mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes) == 0) {
+    return not_reserved("mallopt() refused");
+  }
+  HeapReservation reservation = grow_and_advise();
+  if (reservation.reserved) compare::free_memory_release() = renew;
+  return reservation;
 #endif
 }
 

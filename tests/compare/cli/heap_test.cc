@@ -1,18 +1,36 @@
 // The `smap` command reserves its heap once, in transparent huge pages (compare/cli/heap.h):
 // `smap --version` says so, the reservation stays out of the way of an address-space
-// limit and of the user's own GLIBC_TUNABLES, costs no resident memory, and leaves every
-// result as it was.
+// limit and of the user's own GLIBC_TUNABLES, costs no resident memory, leaves every
+// result as it was, and keeps each run's peak memory its own when one process runs several.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "smap/tests/compare/cli_support.h"
 
 namespace smap::cli {
 namespace {
 
-using SmapHeap = testing::SmapCliTest;
 using testing::Outcome;
+
+class SmapHeap : public testing::SmapCliTest {
+ protected:
+  /// The peak resident memory (MB) of each run of `smap compare ARGS --json FILE`, in order.
+  std::vector<double> run_peaks(const std::string& args, const std::string& name) {
+    const std::string json = (dir_ / name).string();
+    const Outcome r = run(args + " --json '" + json + "'", "-u GLIBC_TUNABLES");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    std::vector<double> peaks;
+    if (r.exit_code != 0) return peaks;
+    const nlohmann::json report = nlohmann::json::parse(slurp(json));
+    for (const nlohmann::json& one : report.at("runs")) {
+      peaks.push_back(one.at("peak_rss_bytes").get<double>() / 1e6);
+    }
+    return peaks;
+  }
+};
 
 /// The "heap …" line of `smap --version`.
 std::string heap_of(const Outcome& r) {
@@ -78,6 +96,25 @@ TEST_F(SmapHeap, TheReservationCostsNoResidentMemoryAndChangesNoResult) {
   const double plain_peak = std::stod(summary_value(plain.out, "peak memory"));
   EXPECT_LT(peak, 100.0) << reserved.out;
   EXPECT_LT(peak, plain_peak + 16.0) << reserved.out << plain.out;
+}
+
+TEST_F(SmapHeap, EachRunOfOneProcessCountsItsOwnPeak) {
+#if SMAP_CLI_SANITIZED
+  GTEST_SKIP() << "a sanitizer's allocator holds freed memory in quarantine";
+#endif
+  // 800 poses: the EKF's dense covariance and its working copies (a peak of ~35 MB) come
+  // and go within the process before the batch solve, which needs less than half of it.
+  const std::string world = "compare --world manhattan --poses 800";
+  const std::vector<double> after_ekf = run_peaks(world + " --solvers ekf,batch", "both.json");
+  const std::vector<double> batch = run_peaks(world + " --solvers batch", "alone.json");
+  ASSERT_EQ(after_ekf.size(), 2u);
+  ASSERT_EQ(batch.size(), 1u);
+  EXPECT_LT(after_ekf[1], 0.6 * after_ekf[0])
+      << "ekf " << after_ekf[0] << " MB, then batch " << after_ekf[1];
+  // What the EKF freed is not the batch solve's: its peak is as when it runs alone, up to
+  // the process' own bookkeeping and a few huge pages.
+  EXPECT_LT(after_ekf[1], batch[0] + 8.0)
+      << "batch after ekf " << after_ekf[1] << " MB, alone " << batch[0];
 }
 
 }  // namespace
