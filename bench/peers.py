@@ -551,16 +551,16 @@ def blas_of(executable):
 
 
 def smap_blas(executable):
-    """The BLAS and LAPACK line of `smap --version` (linked in, or the shared objects bound)."""
+    """The BLAS and LAPACK line of `smap --version` (linked in, or the shared objects bound),
+    and its heap line (compare/cli/heap.h) where it has one."""
     try:
         out = subprocess.run([executable, "--version"], capture_output=True, text=True,
                              timeout=30).stdout
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-    for line in out.splitlines():
-        if line.startswith("BLAS "):
-            return line
-    return "unknown"
+    blas = next((line for line in out.splitlines() if line.startswith("BLAS ")), "unknown")
+    heap = next((line for line in out.splitlines() if line.startswith("heap ")), None)
+    return blas + (f"; {heap}" if heap else "")
 
 
 def machine_lines(command, seconds, exes, load_before):

@@ -3,8 +3,11 @@
 // limit and of the user's own GLIBC_TUNABLES, costs no resident memory, leaves every
 // result as it was, and keeps each run's peak memory its own when one process runs several.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,11 +56,22 @@ constexpr const char* kLoop =
     "EDGE_SE2 0 1 1 0 1.5708 100 0 0 100 0 400\nEDGE_SE2 1 2 1.2 0.1 1.5 100 0 0 100 0 400\n"
     "EDGE_SE2 2 3 0.9 -0.1 1.6 100 0 0 100 0 400\nEDGE_SE2 3 0 1.05 0.05 1.62 100 0 0 100 0 400\n";
 
+/// The address-space limit this test (and the smap it starts) runs under, if any.
+std::optional<rlim_t> address_space_limit() {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return std::nullopt;
+  return limit.rlim_cur;
+}
+
 TEST_F(SmapHeap, VersionSaysWhetherTheHeapIsReserved) {
   const std::string heap = heap_of(run("--version", "-u GLIBC_TUNABLES"));
 #if SMAP_CLI_SANITIZED
   EXPECT_EQ(heap, "heap not reserved (a sanitizer's allocator)");
 #else
+  if (address_space_limit()) {
+    EXPECT_EQ(heap, "heap not reserved (an address-space limit (ulimit -v) is set)");
+    return;
+  }
   // The advice itself depends on the kernel; the reservation does not.
   EXPECT_EQ(heap.rfind("heap 1 GiB reserved, ", 0), 0u) << heap;
 #endif
@@ -67,8 +81,12 @@ TEST_F(SmapHeap, LeavesAnAddressSpaceLimitAndTheUsersTunablesAlone) {
 #if SMAP_CLI_SANITIZED
   GTEST_SKIP() << "the sanitizer's allocator is never reserved";
 #endif
-  // prlimit (util-linux) sets RLIMIT_AS for the command it runs, as `ulimit -v` does.
-  const Outcome limited = run("--version", "-u GLIBC_TUNABLES prlimit --as=4294967296");
+  // prlimit (util-linux) sets RLIMIT_AS for the command it runs, as `ulimit -v` does: 4 GiB,
+  // or the limit this test already runs under (which it may not raise).
+  const rlim_t bytes =
+      std::min<rlim_t>(address_space_limit().value_or(rlim_t{4} << 30), rlim_t{4} << 30);
+  const Outcome limited =
+      run("--version", "-u GLIBC_TUNABLES prlimit --as=" + std::to_string(bytes));
   ASSERT_EQ(limited.exit_code, 0) << limited.err;
   EXPECT_EQ(heap_of(limited), "heap not reserved (an address-space limit (ulimit -v) is set)");
   const Outcome tuned = run("--version", "GLIBC_TUNABLES=glibc.malloc.tcache_count=7");
