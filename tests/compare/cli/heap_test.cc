@@ -108,11 +108,12 @@ TEST_F(SmapHeap, TheReservationCostsNoResidentMemoryAndChangesNoResult) {
   EXPECT_EQ(chi2, summary_value(plain.out, "chi2"));
   EXPECT_NE(summary_value(reserved.out, "iterations").rfind("0 ", 0), 0u) << reserved.out;
   EXPECT_EQ(summary_value(reserved.out, "iterations"), summary_value(plain.out, "iterations"));
-  // Peak resident memory counts touched pages only: far below the 1 GiB reserved, and
-  // within a few huge pages of the run without it.
+  // Peak resident memory counts touched pages only: far below the 1 GiB reserved (a
+  // sanitizer build's shadow memory alone is ~100 MB), and within a few huge pages of the
+  // run without it.
   const double peak = std::stod(summary_value(reserved.out, "peak memory"));
   const double plain_peak = std::stod(summary_value(plain.out, "peak memory"));
-  EXPECT_LT(peak, 100.0) << reserved.out;
+  EXPECT_LT(peak, 256.0) << reserved.out;
   EXPECT_LT(peak, plain_peak + 16.0) << reserved.out << plain.out;
 }
 
