@@ -31,7 +31,7 @@ inline std::function<void()>& free_memory_release() {
 
 /// Resets the kernel's peak-RSS mark to the current RSS; false where not supported.
 /// Where the program keeps freed memory, it goes back to the kernel first: resident, it
-/// would count in the next run's peak (a batch solve after the EKF on input_M3500: 463 MB
+/// would count in the next run's peak (a batch solve after the EKF on input_M3500: 462 MB
 /// instead of 29 MB).
 inline bool reset_peak_rss() {
   if (free_memory_release()) free_memory_release()();

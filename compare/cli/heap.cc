@@ -36,22 +36,31 @@ std::uintptr_t huge_page_bytes() {
   return std::uintptr_t{2} << 20;
 }
 
+HeapReservation not_reserved(std::string why) { return {false, false, std::move(why)}; }
+
+void* spacer = nullptr;  // the block align_free_top() keeps for the life of the process
+
+// Takes a block larger than any free chunk at start-up (so from the heap's free top, which
+// glibc first extends by the request plus M_TOP_PAD if it is smaller) and frees it again;
+// its address, or nullptr if malloc failed. volatile keeps the compiler from eliding the pair.
+void* probe_top() {
+  void* volatile probe = std::malloc(std::size_t{256} << 10);
+  void* const address = probe;
+  std::free(probe);
+  return address;
+}
+
 // The heap's free top starts where the heap ended before the reservation, rarely on a huge
 // page's boundary, and the stretch up to the first boundary would be faulted in 4 KiB at a
 // time (350 of intel_943's 560 faults). A block that ends exactly on the boundary, taken
 // once and never touched (malloc writes only the header, in a page already in use), moves
 // the free top there. glibc's chunks: a 16-byte header before the pointer malloc returns,
 // and malloc(n) takes n + 8 rounded up to 16 bytes.
-HeapReservation not_reserved(std::string why) { return {false, false, std::move(why)}; }
-
-void* spacer = nullptr;  // the block align_free_top() keeps for the life of the process
-
 void align_free_top(std::uintptr_t boundary) {
   constexpr std::uintptr_t kHeader = 2 * sizeof(std::size_t);
-  void* volatile probe = std::malloc(std::size_t{256} << 10);  // from the top: no bin holds one
+  void* const probe = probe_top();
   if (probe == nullptr) return;
   const std::uintptr_t top = reinterpret_cast<std::uintptr_t>(probe) - kHeader;
-  std::free(probe);
   const std::uintptr_t aligned = (top + 2 * kHeader + boundary - 1) & ~(boundary - 1);
   spacer = std::malloc(aligned - top - sizeof(std::size_t));
   // Anything else than the probe's place means the layout is not as assumed: undo.
@@ -68,11 +77,7 @@ HeapReservation grow_and_advise() {
     return not_reserved("mallopt() refused");
   }
   auto* const before = static_cast<char*>(::sbrk(0));
-  // An allocation larger than the heap's free top makes glibc extend the heap by the
-  // request plus M_TOP_PAD; volatile keeps the compiler from eliding the pair.
-  void* volatile probe = std::malloc(std::size_t{256} << 10);
-  const bool allocated = probe != nullptr;
-  std::free(probe);
+  const bool allocated = probe_top() != nullptr;
   ::mallopt(M_TOP_PAD, kDefaultTopPadBytes);
   auto* const after = static_cast<char*>(::sbrk(0));
   if (!allocated || after - before < static_cast<std::ptrdiff_t>(kReserveBytes)) {

@@ -1,9 +1,9 @@
 // The `smap` command's heap: reserved once and backed by transparent huge pages.
 // perf on `smap solve killian.g2o` (5 489 poses): a third of the wall time was the kernel
-// faulting in the heap 4 KiB at a time (6 480 faults for a 30 MB peak), and glibc handed
+// faulting in the heap 4 KiB at a time (6 470 faults for a 30 MB peak), and glibc handed
 // every buffer over 128 KiB (Jacobians, CHOLMOD's factors) to its own mmap, so each solve
 // faulted them in afresh. One 1 GiB stretch of heap, advised MADV_HUGEPAGE, keeps those
-// buffers in the heap and faults it in 2 MiB at a time: 560 faults, and 0.60 of the wall
+// buffers in the heap and faults it in 2 MiB at a time: 305 faults, and 0.49 of the wall
 // time on killian (bench/RESULTS.md, "The heap"). Only the CLI does this: the libraries
 // and the Python module leave their host's allocator alone.
 #pragma once
