@@ -276,6 +276,8 @@ void IncrementalSolver::resolve() {
   solver.callbacks.push_back(&tail);
   std::string error;
   if (!solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
+  // Every re-solve: a block held constant by the gauge since the last one may carry the bound.
+  if (options_.batch.line_search != LineSearch::kOff) enable_line_search(*problem_);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, problem_.get(), &summary);
   record.iterations =

@@ -191,7 +191,22 @@ ceres::Solver::Options ceres_solver_options(const BatchOptions& options) {
       solver.max_trust_region_radius = 1e16;
       break;
   }
+  // Halving by default, not Ceres' cubic fit: from the cubic fit's steps victoria_park ends
+  // in the minimum of the solve without a search, 89 % higher (bench/RESULTS.md "Line search").
+  solver.line_search_interpolation_type =
+      options.line_search == LineSearch::kCubic ? ceres::CUBIC : ceres::BISECTION;
   return solver;
+}
+
+bool enable_line_search(ceres::Problem& problem) {
+  std::vector<double*> blocks;
+  problem.GetParameterBlocks(&blocks);
+  for (double* block : blocks) {
+    if (problem.IsParameterBlockConstant(block)) continue;
+    problem.SetParameterUpperBound(block, 0, kNeverReached);
+    return true;
+  }
+  return false;
 }
 
 double predicted_remaining_decrease(double previous_decrease, double decrease) {
@@ -248,6 +263,7 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   solver.callbacks.push_back(&tail);
   std::string error;
   if (!solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
+  if (options.line_search != LineSearch::kOff) enable_line_search(problem.problem());
 
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem.problem(), &summary);
@@ -291,6 +307,7 @@ BatchResult solve(const datasets::Graph& graph, const BatchOptions& options) {
   for (std::size_t k = 1; k < summary.iterations.size(); ++k) {
     if (summary.iterations[k].step_is_successful) ++result.successful_iterations;
   }
+  result.line_search_steps = std::max(0, summary.num_line_search_steps);  // -1: no search
   const ceres::TerminationType termination = tail.termination(summary);
   result.converged = termination == ceres::CONVERGENCE;
   result.termination = ceres::TerminationTypeToString(termination);

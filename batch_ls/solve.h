@@ -23,14 +23,23 @@ enum class Algorithm : std::uint8_t {
   kLevenbergMarquardt,  ///< Ceres' trust-region LM (first radius initial_trust_region_radius)
   kDogleg,              ///< Powell's dogleg (traditional)
   /// Gauss–Newton: LM with a trust region so large (1e16) that the damping is negligible
-  /// and every accepted step is the Gauss–Newton step; a step that raises the cost is
-  /// still rejected and the damping grows, i.e. a safeguarded Gauss–Newton. The default:
+  /// and every accepted step is the Gauss–Newton step, or a fraction of it where the line
+  /// search (BatchOptions::line_search, on by default) shortened it; a step that still
+  /// raises the cost is rejected and the damping grows, i.e. a safeguarded Gauss–Newton.
+  /// The default:
   /// from the default starts it reaches the optimum in 1–4 iterations on 16 of the 24
   /// graphs measured, where LM (first radius 1e4) takes 5–41 (bench/RESULTS.md "Solver
   /// policy").
   kGaussNewton,
 };
 const char* to_string(Algorithm algorithm);
+
+/// How a step is shortened before the trust region judges it (BatchOptions::line_search).
+enum class LineSearch : std::uint8_t {
+  kOff,        ///< not at all: Ceres' trust region alone
+  kBisection,  ///< α = 1, ½, ¼, … until Armijo's condition holds (the default)
+  kCubic,      ///< α from Ceres' default cubic fit to the trials so far
+};
 
 /// The sparse Cholesky behind SPARSE_NORMAL_CHOLESKY.
 enum class SparseLibrary : std::uint8_t { kSuiteSparse, kEigen };
@@ -96,6 +105,16 @@ struct BatchOptions {
   /// norms, accepting steps that raise the cost while the best cost of the last few still
   /// falls, and how many failed linear solves in a row end the solve.
   double initial_trust_region_radius = 1e4;
+  /// Scale each step by a backtracking (Armijo) line search along it before the trust
+  /// region judges it: α = 1, ½, ¼, … (kBisection) until the cost falls by at least
+  /// 1e-4·α·|∇ᵀδ| (enable_line_search in solver_options.h). Where the full Gauss–Newton
+  /// step overshoots, a rejected step would shrink the trust region and damp every later
+  /// step; a shortened step keeps the Gauss–Newton direction: input_INTEL 82 → 4
+  /// iterations, M3500c 293 → 52 (to a chi² 2.8 % lower), victoria_park 249 → 36 (47 %
+  /// lower), parking-garage 11 → 4, and the same steps wherever the full step is accepted
+  /// (bench/RESULTS.md "Line search"). Ceres' cubic fit (kCubic) ends victoria_park where
+  /// the solve without a search ends, 89 % higher.
+  LineSearch line_search = LineSearch::kBisection;
   bool jacobi_scaling = true;
   bool nonmonotonic_steps = false;
   int max_consecutive_invalid_steps = 5;
@@ -130,6 +149,9 @@ struct BatchResult {
   double max_exact_violation = 0;  ///< max |r|∞ over exact edges at the end
   int iterations = 0;              ///< iterations taken (Ceres' count, the start excluded)
   int successful_iterations = 0;
+  /// Halvings (or cubic fits) of the line search over all iterations (BatchOptions::
+  /// line_search); 0 where every full step met Armijo's condition.
+  int line_search_steps = 0;
   /// Ceres reported CONVERGENCE (a tolerance met). false when it stopped at the
   /// iteration or time cap (NO_CONVERGENCE) or failed.
   bool converged = false;

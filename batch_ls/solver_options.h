@@ -18,6 +18,20 @@ namespace smap::batch_ls {
 /// (options.algorithm); silent. No callbacks: the caller adds its own.
 ceres::Solver::Options ceres_solver_options(const BatchOptions& options);
 
+/// Turns on the line search of BatchOptions::line_search for `problem`. Ceres 2.1's
+/// trust-region minimiser scales each step by an Armijo line search only when the problem
+/// has bounds (TrustRegionMinimizer::DoLineSearch, "a projected line search to enforce the
+/// bounds constraints"), and it counts a coordinate as bounded when its upper bound lies
+/// below std::numeric_limits<double>::max(). So this gives the first coordinate of the
+/// first parameter block that is not held constant the upper bound kNeverReached, which no
+/// coordinate reaches: the projection onto the bounds changes nothing, and the search runs.
+/// Returns false (and changes nothing) when every block is constant. The search itself is
+/// set by ceres_solver_options(): BatchOptions::line_search's interpolation, Ceres'
+/// sufficient decrease 1e-4 and at most 20 trials; a search that fails leaves the full
+/// step to the trust region.
+bool enable_line_search(ceres::Problem& problem);
+inline constexpr double kNeverReached = 1e308;  ///< below max(), beyond any coordinate
+
 /// A step is practically undamped when the trust-region radius after it is at least this:
 /// LM's damping is then at most 1e-12 of the (Jacobi-scaled, hence unit) diagonal of JᵀJ.
 /// That damping must lie below the smallest eigenvalues of the scaled JᵀJ, which a long pose

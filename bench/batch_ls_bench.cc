@@ -436,6 +436,7 @@ std::vector<Policy> policies() {
       o.gradient_tolerance = 1e-10;
       o.parameter_tolerance = 1e-10;
       o.tail_tolerance = 0;
+      o.line_search = bl::LineSearch::kOff;  // the policies before it, as they were measured
     };
   };
   const auto tail = [=](bl::Algorithm algorithm, double radius, double tail_tolerance) {
@@ -476,6 +477,16 @@ std::vector<Policy> policies() {
       {"LM r0 1e8 tail 1e-7", tail(A::kLevenbergMarquardt, 1e8, 1e-7)},
       {"LM r0 1e8 tail 1e-9", tail(A::kLevenbergMarquardt, 1e8, 1e-9)},
       {"GN tail 1e-7", tail(A::kGaussNewton, 1e16, 1e-7)},
+      {"GN tail 1e-7 line search cubic",
+       [=](bl::BatchOptions& o) {
+         tail(A::kGaussNewton, 1e16, 1e-7)(o);
+         o.line_search = bl::LineSearch::kCubic;
+       }},
+      {"LM tail 1e-7 line search",
+       [=](bl::BatchOptions& o) {
+         tail(A::kLevenbergMarquardt, 1e4, 1e-7)(o);
+         o.line_search = bl::LineSearch::kBisection;
+       }},
       {"default (this build)", [](bl::BatchOptions&) {}},
   };
   return list;

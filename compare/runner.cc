@@ -89,6 +89,7 @@ void fill_batch(const datasets::Graph& graph, const batch_ls::BatchResult& resul
   run.details["initial_chi2"] = result.initial_chi2;
   run.details["final_chi2"] = result.final_chi2;
   run.details["iterations"] = result.iterations;
+  run.details["line_search_steps"] = result.line_search_steps;
   run.details["converged"] = result.converged;
   run.details["termination"] = result.termination;
   run.details["message"] = result.message;

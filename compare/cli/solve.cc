@@ -98,7 +98,8 @@ int run_solve(const SolveOptions& o) {
     const batch_ls::BatchResult& b = extras.batch;
     std::printf("start       %s\n", batch_ls::to_string(options.batch.initial_guess));
     std::printf("chi2        %.10g -> %.10g\n", b.initial_chi2, b.final_chi2);
-    std::printf("iterations  %d (%d successful)\n", b.iterations, b.successful_iterations);
+    std::printf("iterations  %d (%d successful; %d line-search halving%s)\n", b.iterations,
+                b.successful_iterations, b.line_search_steps, b.line_search_steps == 1 ? "" : "s");
     std::printf("converged   %s (%s: %s)\n", b.converged ? "yes" : "NO", b.termination.c_str(),
                 b.message.c_str());
     std::printf("gradient    %.3g (max norm)\n", b.gradient_max_norm);

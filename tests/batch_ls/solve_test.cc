@@ -397,25 +397,27 @@ TEST(Solve, TheSameGraphInItsG2oAndToroEncodingsReachesTheSameOptimum) {
 }
 
 TEST(Solve, RotationFirstEscapesTheLocalMinimumOfTheFileStartOnMitb) {
-  // MITb's stored values are far from the optimum (initial chi² ~4e9): from them the
-  // default policy needs about two hundred iterations (more than a 100 cap; LM 382) and ends
-  // in a far worse local minimum; from the rotation-first start it converges in a few dozen.
+  // MITb's stored values are far from the optimum (initial chi² ~4e9): from them Gauss–
+  // Newton ends in a far worse local minimum (chi² 771 against 41), after 27 iterations with
+  // the line search and about two hundred without it (more than a 100 cap; LM 382); from the
+  // rotation-first start it converges in a few.
   const char* name = "2d/input_MITb_g2o.g2o";
   if (!testing::have_dataset(name)) GTEST_SKIP() << name << " not in " << SMAP_DATA_DIR;
   const Graph& graph = testing::dataset(name);
   BatchOptions options;
   options.max_iterations = 100;
+  options.line_search = LineSearch::kOff;
   const BatchResult capped = solve(graph, options);
   EXPECT_FALSE(capped.converged);
   EXPECT_EQ(capped.termination, "NO_CONVERGENCE");
-  options.max_iterations = 1000;
+  options.line_search = LineSearch::kBisection;
   const BatchResult file = solve(graph, options);
   options.initial_guess = InitialGuess::kRotationFirst;
   const BatchResult rotation_first = solve(graph, options);
   EXPECT_TRUE(file.converged) << file.message;
   EXPECT_TRUE(rotation_first.converged) << rotation_first.message;
   EXPECT_LT(10 * rotation_first.final_chi2, file.final_chi2);
-  EXPECT_LT(rotation_first.iterations, 100);
+  EXPECT_LT(rotation_first.iterations, 10);
 }
 
 // The isotropic twin of a pose graph (SE-Sync's reading of it, Rosen, Carlone, Bandeira &

@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include "smap/batch_ls/problem.h"
 #include "smap/batch_ls/solve.h"
 #include "smap/datasets/objective.h"
 #include "test_graphs.h"
@@ -121,6 +122,146 @@ INSTANTIATE_TEST_SUITE_P(SharedDatasets, DefaultPolicyOnDataset,
                          ::testing::Values("2d/intel.g2o", "2d/killian.g2o",
                                            "2d/input_INTEL_g2o.g2o", "2d/manhattan.g2o",
                                            "3d/smallGrid3D.g2o", "3d/parking-garage.g2o"),
+                         [](const auto& info) { return testing::test_name(info.param); });
+
+TEST(LineSearch, BoundsOneCoordinateOfAFreeBlockOutOfReach) {
+  testing::Simulation s;
+  s.poses = 8;
+  s.loops = 2;
+  const testing::SimulatedGraph sim = testing::simulate(s);
+  BatchProblem problem(sim.graph, sim.graph.values());
+  ceres::Problem& p = problem.problem();
+  ASSERT_TRUE(enable_line_search(p));
+  std::vector<double*> blocks;
+  p.GetParameterBlocks(&blocks);
+  int bounded = 0;
+  for (double* block : blocks) {
+    for (int k = 0; k < p.ParameterBlockSize(block); ++k) {
+      EXPECT_EQ(p.GetParameterLowerBound(block, k), -std::numeric_limits<double>::max());
+      const double upper = p.GetParameterUpperBound(block, k);
+      if (upper == std::numeric_limits<double>::max()) continue;
+      ++bounded;
+      EXPECT_FALSE(p.IsParameterBlockConstant(block));
+      EXPECT_EQ(upper, kNeverReached);
+    }
+  }
+  EXPECT_EQ(bounded, 1);  // Ceres counts the problem as bounded, and no value is held back
+  EXPECT_LT(kNeverReached, std::numeric_limits<double>::max());
+
+  BatchProblem held(sim.graph, sim.graph.values());
+  std::vector<double*> held_blocks;
+  held.problem().GetParameterBlocks(&held_blocks);
+  for (double* block : held_blocks) held.problem().SetParameterBlockConstant(block);
+  EXPECT_FALSE(enable_line_search(held.problem()));  // nothing free: nothing to bound
+}
+
+// A 60-pose loop graph whose start is `start_noise` off the true values.
+testing::SimulatedGraph loop_graph(double start_noise, unsigned seed) {
+  testing::Simulation s;
+  s.poses = 60;
+  s.loops = 25;
+  s.start_noise = start_noise;
+  s.seed = seed;
+  return testing::simulate(s);
+}
+
+// Gauss–Newton without and with the line search (no tail test), from the graph's values.
+struct WithoutAndWith {
+  BatchResult without;
+  BatchResult with;
+};
+WithoutAndWith solve_without_and_with(const datasets::Graph& graph) {
+  BatchOptions off;
+  off.tail_tolerance = 0;
+  off.line_search = LineSearch::kOff;
+  BatchOptions on = off;
+  on.line_search = LineSearch::kBisection;
+  return {solve(graph, off), solve(graph, on)};
+}
+
+// Gauss–Newton from a start close enough that every full step lowers the cost enough: the
+// line search accepts α = 1 each time, so the iterates are those without it, bit for bit.
+// (Run on into round-off, ftol 1e-14, Armijo's condition can fail on a last step whose
+// decrease is lost in rounding, and the search halves it: not a step that matters.)
+TEST(LineSearch, WhereEveryFullStepIsAcceptedItChangesNothing) {
+  const testing::SimulatedGraph sim = loop_graph(0.02, 1);
+  const auto [a, b] = solve_without_and_with(sim.graph);
+  ASSERT_EQ(a.iterations, a.successful_iterations) << "a full step was rejected";
+  EXPECT_EQ(b.line_search_steps, 0);
+  EXPECT_EQ(a.line_search_steps, 0);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.final_chi2, b.final_chi2);
+  for (std::size_t i = 0; i < sim.graph.num_nodes(); ++i) {
+    EXPECT_EQ(a.estimate[i], b.estimate[i]) << i;
+  }
+}
+
+// The optimum of a solve to round-off (LM, ftol 1e-14, no tail test) from the true values.
+double optimum_from_truth(const testing::SimulatedGraph& sim) {
+  BatchOptions full;
+  full.algorithm = Algorithm::kLevenbergMarquardt;
+  full.line_search = LineSearch::kOff;
+  full.tail_tolerance = 0;
+  full.function_tolerance = 1e-14;
+  full.gradient_tolerance = 1e-12;
+  full.initial_guess = InitialGuess::kGiven;
+  full.initial_estimate = sim.truth;
+  const BatchResult reference = solve(sim.graph, full);
+  EXPECT_TRUE(reference.converged) << reference.message;
+  return reference.final_chi2;
+}
+
+// From a start far off (headings ±0.6 rad wrong), a full Gauss–Newton step raises the cost.
+// Without the line search the trust region rejects it and damps what follows; with it, the
+// step is halved and Gauss–Newton goes on undamped: fewer iterations, to the optimum.
+TEST(LineSearch, HalvesAnOvershootingStepAndReachesTheOptimumSooner) {
+  const testing::SimulatedGraph sim = loop_graph(0.6, 2);
+  const auto [a, b] = solve_without_and_with(sim.graph);
+  const double optimum = optimum_from_truth(sim);
+  ASSERT_GT(a.iterations, a.successful_iterations) << "no full step overshot: pick another start";
+  EXPECT_GT(b.line_search_steps, 0);
+  EXPECT_TRUE(b.converged) << b.message;
+  EXPECT_EQ(b.iterations, b.successful_iterations);  // nothing rejected, nothing damped
+  EXPECT_LT(b.iterations, a.iterations);
+  EXPECT_NEAR(b.final_chi2, optimum, 1e-9 * optimum);
+}
+
+// From headings up to ±1 rad wrong: the shortened steps still reach the optimum a solve
+// from the true values reaches (the damped solve without them stops in a minimum ~70 times
+// higher on this graph).
+TEST(LineSearch, FromAFarStartReachesTheOptimumOfTheTrueValues) {
+  const testing::SimulatedGraph sim = loop_graph(1.0, 3);
+  const BatchResult b = solve_without_and_with(sim.graph).with;
+  const double optimum = optimum_from_truth(sim);
+  EXPECT_TRUE(b.converged) << b.message;
+  EXPECT_GT(b.line_search_steps, 0);
+  EXPECT_NEAR(b.final_chi2, optimum, 1e-9 * optimum);
+}
+
+// The shared datasets on which a full Gauss–Newton step overshoots from the default start
+// (bench/RESULTS.md "Line search"): the default (with the line search) against the same
+// solve without it, both with the tail test.
+class LineSearchOnDataset : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LineSearchOnDataset, TakesFewerIterationsToAnOptimumNoHigher) {
+  if (!testing::have_dataset(GetParam())) GTEST_SKIP() << GetParam() << " not in " << SMAP_DATA_DIR;
+  const datasets::Graph& graph = testing::dataset(GetParam());
+  BatchOptions on;
+  on.initial_guess = default_initial_guess(graph);
+  BatchOptions off = on;
+  off.line_search = LineSearch::kOff;
+  const BatchResult a = solve(graph, off);
+  const BatchResult b = solve(graph, on);
+  EXPECT_TRUE(b.converged) << b.message;
+  EXPECT_GT(b.line_search_steps, 0);
+  EXPECT_LT(2 * b.iterations, a.iterations) << b.iterations << " against " << a.iterations;
+  // No higher than the solve without it, up to the tail test's own 1e-7.
+  EXPECT_LE(b.final_chi2, a.final_chi2 * (1 + 1e-7)) << b.final_chi2 << " against " << a.final_chi2;
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedDatasets, LineSearchOnDataset,
+                         ::testing::Values("2d/input_INTEL_g2o.g2o", "2d/input_MITb_g2o.g2o",
+                                           "3d/parking-garage.g2o"),
                          [](const auto& info) { return testing::test_name(info.param); });
 
 }  // namespace
