@@ -84,7 +84,11 @@ function(smap_link_static_dependencies target)
   set_target_properties(${target} PROPERTIES SMAP_STATIC_DEPENDENCIES ON)
   set(_exported dgemm_ dpotrf_ openblas_get_config openblas_set_num_threads
                 openblas_get_num_threads)
-  set(_options -static-libstdc++ -static-libgcc)
+  # -no-pie: linked at a fixed address, the executable carries none of the 18 600 relative
+  # relocations the dynamic loader otherwise applies at every start, each page of them
+  # faulted in and copied (239 page faults instead of 282 for tinyGrid3D; 1–4 % of the
+  # wall time on the small graphs, bench/RESULTS.md "Process start").
+  set(_options -static-libstdc++ -static-libgcc -no-pie)
   foreach(_symbol ${_exported})
     list(APPEND _options "LINKER:-u,${_symbol}" "LINKER:--export-dynamic-symbol=${_symbol}")
   endforeach()
