@@ -95,7 +95,28 @@ std::string describe(const LinearAlgebraLibrary& library) {
 }  // namespace
 
 LinearAlgebraLibraries linear_algebra_libraries() {
-  return {find("dgemm_", false), find("dpotrf_", true)};
+  LinearAlgebraLibraries libraries{find("dgemm_", false), find("dpotrf_", true)};
+  using Levels = int (*)();
+  if (const auto levels =
+          reinterpret_cast<Levels>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"))) {
+    libraries.openmp_max_active_levels = levels();
+  }
+  return libraries;
+}
+
+bool serialize_openmp() {
+  using SetLevels = void (*)(int);
+  const auto set = reinterpret_cast<SetLevels>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+  if (set != nullptr) set(0);
+  return set != nullptr;
+}
+
+bool use_default_openmp_threads() {
+  for (const char* variable :
+       {"OMP_NUM_THREADS", "OMP_THREAD_LIMIT", "OMP_MAX_ACTIVE_LEVELS", "OMP_NESTED"}) {
+    if (std::getenv(variable) != nullptr) return false;
+  }
+  return serialize_openmp();
 }
 
 bool set_blas_threads(int threads) {
@@ -120,7 +141,13 @@ bool use_default_blas_threads() {
 }
 
 std::string describe(const LinearAlgebraLibraries& libraries) {
-  return "BLAS " + describe(libraries.blas) + "; LAPACK " + describe(libraries.lapack);
+  std::string text = "BLAS " + describe(libraries.blas) + "; LAPACK " + describe(libraries.lapack);
+  const int levels = libraries.openmp_max_active_levels;
+  if (levels == 0) text += "; OpenMP regions serial";
+  if (levels > 0) {
+    text += "; OpenMP regions parallel (max-active-levels " + std::to_string(levels) + ")";
+  }
+  return text;
 }
 
 }  // namespace smap::batch_ls

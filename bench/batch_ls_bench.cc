@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "smap/batch_ls/covariance.h"
+#include "smap/batch_ls/linear_algebra.h"
 #include "smap/batch_ls/problem.h"
 #include "smap/batch_ls/solve.h"
 #include "smap/compare/resources.h"
@@ -580,6 +581,7 @@ std::vector<std::string> select(const std::string& spec) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  smap::batch_ls::use_default_openmp_threads();  // as the `smap` command (linear_algebra.h)
   std::string spec = "small";
   std::string table;
   std::string policy_table;

@@ -74,16 +74,17 @@ if(SMAP_STATIC_CLI_READY)
 endif()
 
 # smap_link_static_dependencies(TARGET): the executable TARGET links the static libraries
-# above (when they were found). The BLAS symbols the libraries are told apart by stay
-# visible to dlsym (batch_ls/linear_algebra.h); the target compiles compare/cli/
-# blas_threads.cc with SMAP_STATIC_BLAS=1 so that OpenBLAS starts with one thread.
+# above (when they were found). The BLAS symbols the libraries are told apart by, and the
+# OpenMP runtime's max-active-levels, stay visible to dlsym (batch_ls/linear_algebra.h); the
+# target compiles compare/cli/blas_threads.cc with SMAP_STATIC_BLAS=1 so that OpenBLAS
+# starts with one thread.
 function(smap_link_static_dependencies target)
   if(NOT SMAP_STATIC_CLI_READY)
     return()
   endif()
   set_target_properties(${target} PROPERTIES SMAP_STATIC_DEPENDENCIES ON)
   set(_exported dgemm_ dpotrf_ openblas_get_config openblas_set_num_threads
-                openblas_get_num_threads)
+                openblas_get_num_threads omp_get_max_active_levels omp_set_max_active_levels)
   # -no-pie: linked at a fixed address, the executable carries none of the 18 600 relative
   # relocations the dynamic loader otherwise applies at every start, each page of them
   # faulted in and copied (239 page faults instead of 282 for tinyGrid3D; 1–4 % of the

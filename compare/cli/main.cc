@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
       }));
   // Linked statically, OpenBLAS already runs one thread (compare/cli/blas_threads.h).
   if (!smap::cli::restore_blas_environment()) smap::batch_ls::use_default_blas_threads();
+  smap::batch_ls::use_default_openmp_threads();  // CHOLMOD's team of four (linear_algebra.h)
   smap::cli::Action action;
   smap::cli::register_info(app, action);
   smap::cli::register_solve(app, action);

@@ -48,5 +48,19 @@ TEST_F(SmapVersion, OpenBlasRunsOneThreadUnlessTheUserSetsOne) {
   EXPECT_NE(omp.find("; 2 threads)"), std::string::npos) << omp;
 }
 
+// CHOLMOD's OpenMP team (batch_ls/linear_algebra.h): serial regions unless the user set
+// one of the OpenMP variables.
+TEST_F(SmapVersion, OpenMpRegionsAreSerialUnlessTheUserConfiguresOpenMp) {
+  constexpr const char* kNoOpenMpVariables =
+      "-u OMP_NUM_THREADS -u OMP_THREAD_LIMIT -u OMP_MAX_ACTIVE_LEVELS -u OMP_NESTED";
+  const Outcome r = run("--version", kNoOpenMpVariables);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("; OpenMP regions serial\n"), std::string::npos) << r.out;
+  const Outcome mine = run("--version", std::string(kNoOpenMpVariables) + " OMP_THREAD_LIMIT=2");
+  ASSERT_EQ(mine.exit_code, 0) << mine.err;
+  EXPECT_NE(mine.out.find("; OpenMP regions parallel (max-active-levels "), std::string::npos)
+      << mine.out;
+}
+
 }  // namespace
 }  // namespace smap::cli
