@@ -345,8 +345,14 @@ def run_dataset(args, exes, name, path, runs_file):
                                        scratch / f"{program}-scored.g2o")
                 except (BenchError, OSError, json.JSONDecodeError) as e:
                     r["status"], r["reason"] = "failed", f"scoring the output: {e}"
+            digest_of = work / ("poses_optimized.txt" if program == "ceres" else "out.g2o")
+            if r["status"] == "ok" and not digest_of.is_file():
+                # g2o exits 0 when it cannot allocate its solver (a plugin missing) and
+                # writes nothing: a failed run, not one to time.
+                r["status"] = "failed"
+                r["reason"] = (f"exit 0 but no {digest_of.name}: "
+                               f"{last_line(r['stderr']) or last_line(r['stdout'])}")
             if r["status"] == "ok":
-                digest_of = work / ("poses_optimized.txt" if program == "ceres" else "out.g2o")
                 r["output_sha256"] = hashlib.sha256(digest_of.read_bytes()).hexdigest()
             elif "reason" not in r:
                 r["reason"] = (f"timed out after {args.timeout:g} s" if r["status"] == "timeout"
