@@ -27,8 +27,13 @@ if(SMAP_STATIC_CLI)
   # Debian's libopenblas-pthread-dev: the pthread OpenBLAS the libblas.so.3 alternative runs.
   find_library(SMAP_STATIC_openblas NAMES libopenblas.a PATH_SUFFIXES openblas-pthread)
   find_library(SMAP_SHARED_metis NAMES metis libmetis.so.5)  # no static metis in Debian
-  find_library(SMAP_SHARED_unwind NAMES unwind)  # libunwind.a is not position independent
-  foreach(_var SMAP_STATIC_openblas SMAP_SHARED_metis SMAP_SHARED_unwind)
+  # glog's libunwind and the liblzma it reads compressed debug sections with (libunwind-dev
+  # depends on liblzma-dev). Not position independent, linkable since the executable has a
+  # fixed address (-no-pie below); as shared objects they cost each process ~1 ms (two more
+  # objects to map and relocate: bench/RESULTS.md "Process start").
+  find_library(SMAP_STATIC_unwind NAMES libunwind.a)
+  find_library(SMAP_STATIC_lzma NAMES liblzma.a)
+  foreach(_var SMAP_STATIC_openblas SMAP_SHARED_metis SMAP_STATIC_unwind SMAP_STATIC_lzma)
     if(NOT ${_var})
       list(APPEND _smap_missing ${_var})
     endif()
@@ -55,12 +60,12 @@ if(SMAP_STATIC_CLI_READY)
   get_target_property(_smap_ceres_shared Ceres::ceres INTERFACE_LINK_LIBRARIES)
   # In link order: glog and gflags, SuiteSparse (SPQR and CHOLMOD before the orderings
   # they call), then LAPACK and the BLAS of OpenBLAS and the Fortran runtime they need.
-  # GCC's unwinder (libgcc_eh.a) comes before glog's libunwind.so, which exports the same
+  # GCC's unwinder (libgcc_eh.a) comes before glog's libunwind, which defines the same
   # _Unwind_* functions: bound to those, every C++ exception (CLI11 ends --version with
   # one) was unwound by libunwind, two sigprocmask calls a frame (480 for --version).
   set(_smap_ceres_static
       Threads::Threads -Wl,-u,_Unwind_RaiseException ${SMAP_STATIC_gcc_eh}
-      ${SMAP_STATIC_glog} ${SMAP_STATIC_gflags} ${SMAP_SHARED_unwind}
+      ${SMAP_STATIC_glog} ${SMAP_STATIC_gflags} ${SMAP_STATIC_unwind} ${SMAP_STATIC_lzma}
       ${SMAP_STATIC_spqr} ${SMAP_STATIC_cxsparse} ${SMAP_STATIC_cholmod} ${SMAP_STATIC_amd}
       ${SMAP_STATIC_camd} ${SMAP_STATIC_ccolamd} ${SMAP_STATIC_colamd}
       ${SMAP_STATIC_suitesparseconfig} ${SMAP_SHARED_metis} ${SMAP_STATIC_openblas}

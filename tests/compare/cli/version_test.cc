@@ -62,5 +62,31 @@ TEST_F(SmapVersion, OpenMpRegionsAreSerialUnlessTheUserConfiguresOpenMp) {
       << mine.out;
 }
 
+#if SMAP_CLI_STATIC_BLAS
+// cmake/StaticCli.cmake: the command loads no shared object for what it links in (OpenBLAS,
+// glog's libunwind and its liblzma, OpenMP, libstdc++), and has a fixed address.
+TEST_F(SmapVersion, TheStaticCommandLoadsOnlyLibcLibmAndMetis) {
+  const std::string listing = dir_ / "dynamic.txt";
+  const std::string command =
+      std::string("readelf -d -h '") + SMAP_EXECUTABLE + "' >'" + listing + "' 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const std::string text = slurp(listing);
+  EXPECT_NE(text.find("Type:                              EXEC"), std::string::npos)
+      << "not linked at a fixed address:\n"
+      << text;
+  std::size_t needed = 0;
+  for (std::size_t at = text.find("(NEEDED)"); at != std::string::npos;
+       at = text.find("(NEEDED)", at + 1)) {
+    const std::size_t open = text.find('[', at);
+    const std::string name = text.substr(open + 1, text.find(']', open) - open - 1);
+    ++needed;
+    EXPECT_TRUE(name.rfind("libc.so", 0) == 0 || name.rfind("libm.so", 0) == 0 ||
+                name.rfind("libmetis.so", 0) == 0 || name.rfind("ld-linux", 0) == 0)
+        << name;
+  }
+  EXPECT_GE(needed, 2u) << text;
+}
+#endif
+
 }  // namespace
 }  // namespace smap::cli
