@@ -296,10 +296,100 @@ Estimate odometry_guess(const Graph& graph, const Estimate& seed) {
 
 Estimate odometry_guess(const Graph& graph) { return odometry_guess(graph, graph.values()); }
 
-Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
-  if (graph.dimension() != 2) {
-    throw std::invalid_argument("rotation-first initialisation needs a 2-D graph");
+namespace {
+
+// (1) of rotation-first: headings by linear least squares, each measured angle unwrapped
+// against the breadth-first tree of tree_headings() (held headings keep x's values).
+void unwrapped_headings(const Graph& graph, const std::vector<bool>& hold_heading,
+                        const std::vector<int>& heading_var, int headings, Estimate& x) {
+  const std::size_t n = graph.num_nodes();
+  const std::vector<double> tree = tree_headings(graph, x, hold_heading);
+  NormalEquations angles(headings, kRotationFirst);
+  angles.reserve(graph.num_edges(), 1);
+  const auto scalar = [](double v) { return Vec<1>::Constant(v); };
+  const Mat<1> one = Mat<1>::Identity();
+  for (const Edge& edge : graph.edges()) {
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    if (edge.kind == EdgeKind::kRelativePose2) {
+      const std::size_t b = graph.index_of(edge.nodes[1]);
+      const double z_phi = edge.z(2);
+      const double k = std::round((tree[b] - tree[a] - z_phi) / kTwoPi);
+      add_linear_term<1>(angles, heading_var[a], scalar(x[a](2)), heading_var[b], scalar(x[b](2)),
+                         false, one, scalar(z_phi + kTwoPi * k),
+                         Mat<1>::Constant(heading_weight(weight_of(edge))));
+    } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2) {
+      const double z_phi = edge.z(2);
+      const double k = std::round((tree[a] - z_phi) / kTwoPi);
+      add_linear_term<1>(angles, -1, Vec<1>::Zero(), heading_var[a], Vec<1>::Zero(), true, one,
+                         scalar(z_phi + kTwoPi * k),
+                         Mat<1>::Constant(heading_weight(weight_of(edge))));
+    }
   }
+  const Eigen::VectorXd theta = angles.solve("heading");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (heading_var[i] >= 0) x[i](2) = theta(heading_var[i]);
+  }
+}
+
+// (1) of the 2-D chordal guess: the chordal relaxation of the headings [Martinec & Pajdla
+// 2007; Carlone et al., ICRA 2015, in 2-D]. A heading θ is the unit complex number
+// u = (cos θ, sin θ), and an edge's rotation R_b = R_a R(z_φ) reads u_b = R(z_φ) u_a, linear
+// in the u; min Σ κ ‖u_b − R(z_φ) u_a‖² (+ Σ κ ‖u_a − u(z_φ)‖² over pose priors) over
+// unconstrained 2-vectors (½‖R_b − R_a R(z_φ)‖²_F), κ the heading's marginal information as
+// in rotation-first, then θ = atan2(u_y, u_x). No angle is unwrapped: where the heading
+// noise is large enough for a breadth-first tree to unwrap loop closures wrongly
+// (input_M3500b, M3500c) this lands in a far lower basin (bench/RESULTS.md "2-D chordal start").
+void chordal_headings(const Graph& graph, const std::vector<int>& heading_var, int headings,
+                      Estimate& x) {
+  const std::size_t n = graph.num_nodes();
+  NormalEquations rotations(2 * headings, kChordal);
+  rotations.reserve(graph.num_edges(), 2);
+  const auto u = [](double theta) { return Vec<2>(std::cos(theta), std::sin(theta)); };
+  const Mat<2> I2 = Mat<2>::Identity();
+  for (const Edge& edge : graph.edges()) {
+    const std::size_t a = graph.index_of(edge.nodes[0]);
+    if (edge.kind == EdgeKind::kRelativePose2) {
+      const std::size_t b = graph.index_of(edge.nodes[1]);
+      const double w = heading_weight(weight_of(edge));
+      const Mat<2> R = g::rotation2(edge.z(2));
+      const int va = heading_var[a] < 0 ? -1 : 2 * heading_var[a];
+      const int vb = heading_var[b] < 0 ? -1 : 2 * heading_var[b];
+      if (va >= 0) {
+        rotations.add_block(va, va, w * I2);  // Rᵀ R = I
+        if (vb < 0) rotations.add_rhs(va, w * R.transpose() * u(x[b](2)));
+      }
+      if (vb >= 0) {
+        rotations.add_block(vb, vb, w * I2);
+        if (va < 0) rotations.add_rhs(vb, w * R * u(x[a](2)));
+      }
+      if (va >= 0 && vb >= 0) {
+        rotations.add_block(vb, va, -w * R);
+        rotations.add_block(va, vb, Mat<2>(-w * R.transpose()));
+      }
+    } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2 &&
+               heading_var[a] >= 0) {
+      const double w = heading_weight(weight_of(edge));
+      rotations.add_block(2 * heading_var[a], 2 * heading_var[a], w * I2);
+      rotations.add_rhs(2 * heading_var[a], w * u(edge.z(2)));
+    }
+  }
+  const Eigen::VectorXd v = rotations.solve("rotation");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (heading_var[i] < 0) continue;
+    x[i](2) = std::atan2(v(2 * heading_var[i] + 1), v(2 * heading_var[i]));
+  }
+}
+
+// How planar_guess() estimates the headings.
+enum class Headings : std::uint8_t {
+  kUnwrapped,  ///< rotation-first: angles unwrapped against a breadth-first tree, then LS
+  kChordal,    ///< the chordal relaxation: unit complex numbers by LS, then normalised
+};
+
+// The 2-D guesses: headings (by `method`), then positions given them (rotation_first_guess,
+// chordal_guess in 2-D).
+Estimate planar_guess(const Graph& graph, const Estimate& seed, Headings method) {
+  const char* name = method == Headings::kChordal ? kChordal : kRotationFirst;
   const std::size_t n = graph.num_nodes();
   const Gauge gauge = choose_gauge(graph, true);
   Estimate x = odometry_guess(graph, seed);
@@ -348,8 +438,6 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
     if (!position_ref) hold_position[*first_pose] = true;
   }
 
-  // (1) Headings, each measured angle unwrapped against the breadth-first tree.
-  const std::vector<double> tree = tree_headings(graph, x, hold_heading);
   std::vector<int> heading_var(n, -1);
   int headings = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -357,30 +445,10 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
       heading_var[i] = headings++;
     }
   }
-  NormalEquations angles(headings, kRotationFirst);
-  angles.reserve(graph.num_edges(), 1);
-  const auto scalar = [](double v) { return Vec<1>::Constant(v); };
-  const Mat<1> one = Mat<1>::Identity();
-  for (const Edge& edge : graph.edges()) {
-    const std::size_t a = graph.index_of(edge.nodes[0]);
-    if (edge.kind == EdgeKind::kRelativePose2) {
-      const std::size_t b = graph.index_of(edge.nodes[1]);
-      const double z_phi = edge.z(2);
-      const double k = std::round((tree[b] - tree[a] - z_phi) / kTwoPi);
-      add_linear_term<1>(angles, heading_var[a], scalar(x[a](2)), heading_var[b], scalar(x[b](2)),
-                         false, one, scalar(z_phi + kTwoPi * k),
-                         Mat<1>::Constant(heading_weight(weight_of(edge))));
-    } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2) {
-      const double z_phi = edge.z(2);
-      const double k = std::round((tree[a] - z_phi) / kTwoPi);
-      add_linear_term<1>(angles, -1, Vec<1>::Zero(), heading_var[a], Vec<1>::Zero(), true, one,
-                         scalar(z_phi + kTwoPi * k),
-                         Mat<1>::Constant(heading_weight(weight_of(edge))));
-    }
-  }
-  const Eigen::VectorXd theta = angles.solve("heading");
-  for (std::size_t i = 0; i < n; ++i) {
-    if (heading_var[i] >= 0) x[i](2) = theta(heading_var[i]);
+  if (method == Headings::kChordal) {
+    chordal_headings(graph, heading_var, headings, x);
+  } else {
+    unwrapped_headings(graph, hold_heading, heading_var, headings, x);
   }
 
   // (2) Positions given the headings.
@@ -392,7 +460,7 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
       positions += 2;
     }
   }
-  NormalEquations translations(positions, kRotationFirst);
+  NormalEquations translations(positions, name);
   translations.reserve(graph.num_edges(), 2);
   const auto t = [&](std::size_t i) -> Vec<2> { return x[i].head<2>(); };
   for (const Edge& edge : graph.edges()) {
@@ -444,14 +512,32 @@ Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
   return x;
 }
 
+}  // namespace
+
+Estimate rotation_first_guess(const Graph& graph, const Estimate& seed) {
+  if (graph.dimension() != 2) {
+    throw std::invalid_argument("rotation-first initialisation needs a 2-D graph");
+  }
+  return planar_guess(graph, seed, Headings::kUnwrapped);
+}
+
 Estimate rotation_first_guess(const Graph& graph) {
   return rotation_first_guess(graph, graph.values());
 }
 
 Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
+  if (graph.dimension() == 2) {
+    if (seed.size() != graph.num_nodes()) {
+      throw std::invalid_argument("seed estimate has " + std::to_string(seed.size()) +
+                                  " nodes, graph has " + std::to_string(graph.num_nodes()));
+    }
+    return planar_guess(graph, seed, Headings::kChordal);
+  }
   if (graph.dimension() != 3) {
     throw std::invalid_argument(datasets::with_source(
-        graph, "chordal initialisation needs a 3-D graph (3-D poses and points only)"));
+        graph,
+        "chordal initialisation needs a 2-D or a 3-D graph (poses and points of one "
+        "dimension only)"));
   }
   if (seed.size() != graph.num_nodes()) {
     throw std::invalid_argument("seed estimate has " + std::to_string(seed.size()) +

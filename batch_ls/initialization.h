@@ -1,7 +1,7 @@
 // Initial guesses for the batch solve (docs/BATCH.md "Initial guesses"): composed
 // odometry along the arrival spanning tree, a rotation-first (LAGO-style) guess for 2-D
-// graphs and the chordal relaxation of the rotations for 3-D graphs. The file's own values, or any
-// other estimate (e.g. the filter's), are passed to the solve directly.
+// graphs and the chordal relaxation of the rotations for 2-D and 3-D graphs. The file's
+// own values, or any other estimate (e.g. the filter's), are passed to the solve directly.
 #pragma once
 
 #include <cstddef>
@@ -50,7 +50,7 @@ datasets::Estimate rotation_first_guess(const datasets::Graph& graph,
                                         const datasets::Estimate& seed);
 datasets::Estimate rotation_first_guess(const datasets::Graph& graph);
 
-/// Rotation-first initialisation for 3-D graphs by the chordal relaxation (Martinec &
+/// The chordal relaxation of the rotations, then the positions given them (Martinec &
 /// Pajdla 2007; Carlone, Tron, Daniilidis & Dellaert, ICRA 2015, "Initialization
 /// techniques for 3D SLAM"; GTSAM's InitializePose3): (1) rotations, by linear least
 /// squares over unconstrained 3×3 matrices,
@@ -64,10 +64,16 @@ datasets::Estimate rotation_first_guess(const datasets::Graph& graph);
 /// exact, so the guess is the truth (up to the gauge). Held nodes (choose_gauge anchors,
 /// fixed nodes) keep their `seed` values; a component with no held pose and no pose prior
 /// holds its first pose's rotation (and, without any prior, position). Both systems are
-/// sparse (3 unknowns per pose), factored by Eigen's simplicial Cholesky (AMD ordering).
-/// Throws std::invalid_argument for a graph that is not 3-D, one without an EDGE_SE3:QUAT
-/// edge, or a pose whose rotation no chain of relative-pose edges links to a held pose or
-/// a pose prior (named, with its line); std::runtime_error if a system cannot be factored.
+/// sparse (3 unknowns per pose), factored by CHOLMOD's simplicial Cholesky (AMD ordering).
+/// In 2-D (the default start there too) the same with unit complex numbers: headings by
+/// min Σ κ ‖u_j − R(z_φ) u_i‖² over unconstrained 2-vectors u (κ the heading's marginal
+/// information, as rotation_first_guess weighs it), θ = atan2(u_y, u_x), then the positions
+/// of rotation_first_guess()'s step (2). No angle is unwrapped, so a wrong integer k on a
+/// loop closure cannot happen: on input_M3500b it reaches a chi² of 2054.7 in 5 iterations
+/// where rotation-first's start leads to 3906.1 in 28.
+/// Throws std::invalid_argument for a graph that is neither 2-D nor 3-D, a 3-D one without an
+/// EDGE_SE3:QUAT edge, or a pose whose rotation no chain of relative-pose edges links to a held
+/// pose or a pose prior (named, with its line); std::runtime_error if a system cannot be factored.
 datasets::Estimate chordal_guess(const datasets::Graph& graph, const datasets::Estimate& seed);
 datasets::Estimate chordal_guess(const datasets::Graph& graph);
 

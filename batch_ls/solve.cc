@@ -152,7 +152,7 @@ InitialGuess default_initial_guess(const datasets::Graph& graph) {
   if (dimension != 2 && dimension != 3) return InitialGuess::kFile;
   for (const datasets::Edge& edge : graph.edges()) {
     if (edge.kind == relative) {
-      return dimension == 2 ? InitialGuess::kRotationFirst : InitialGuess::kChordal;
+      return InitialGuess::kChordal;
     }
   }
   return InitialGuess::kFile;

@@ -54,8 +54,12 @@ enum class InitialGuess : std::uint8_t {
 };
 const char* to_string(InitialGuess guess);
 
-/// The start `--init auto` takes: rotation-first for a 2-D graph with relative-pose edges,
-/// chordal for a 3-D one, the file's values otherwise (e.g. a graph of points and priors).
+/// The start `--init auto` takes: chordal for a 2-D or 3-D graph with relative-pose edges,
+/// the file's values otherwise (e.g. a graph of points and priors). In 2-D the chordal
+/// relaxation of the headings reaches the rotation-first start's optimum on every shared
+/// graph but two, and far lower ones on those: input_M3500b 2054.7 against 3906.1 (in 5
+/// iterations against 28) and M3500c 4071.2 against 5006.9 (bench/RESULTS.md "2-D chordal
+/// start"), where the breadth-first tree unwraps loop closures' angles wrongly.
 /// The file's values of the standard 3-D sets are not an odometry start: from them LM can
 /// stop in a local minimum the chordal start avoids (docs/BATCH.md "Initial guesses").
 InitialGuess default_initial_guess(const datasets::Graph& graph);

@@ -9,7 +9,8 @@
 // best start (file / odometry / rotation-first / chordal) and the covariance times; with
 // --smap_policy=FILE the time to the optimum of each solver policy (LM, dogleg, GN,
 // tolerances, Ceres' trust-region options), --smap_policies=NAME,NAME to run only those,
-// --smap_start=file|odometry to start every policy there instead of at --init auto's start.
+// --smap_start=file|odometry|rotation-first to start every policy there instead of at --init
+// auto's start.
 //
 // Datasets: --smap_datasets=small (default: a short run), 2d, 3d, all, or a comma list of
 // paths under datasets/data (e.g. 2d/intel_943.g2o,2d/M3500b.graph).
@@ -601,8 +602,11 @@ int main(int argc, char** argv) {
         g_policy_start = bl::InitialGuess::kFile;
       } else if (start == "odometry") {
         g_policy_start = bl::InitialGuess::kOdometry;
+      } else if (start == "rotation-first") {
+        g_policy_start = bl::InitialGuess::kRotationFirst;
       } else if (start != "auto") {
-        std::cerr << "bench_batch_ls: --smap_start: auto, file or odometry, not " << start << "\n";
+        std::cerr << "bench_batch_ls: --smap_start: auto, file, odometry or rotation-first, not "
+                  << start << "\n";
         return 2;
       }
     } else if (arg.rfind("--smap_policies=", 0) == 0) {

@@ -144,7 +144,7 @@ SolverRun prefix_optimum(const datasets::Prefix& prefix, const OnlineOptions& op
   }
   batch_ls::BatchOptions batch = options.reference;
   if (options.auto_initial_guess) {
-    batch.initial_guess = prefix.graph.dimension() == 2 ? batch_ls::InitialGuess::kRotationFirst
+    batch.initial_guess = prefix.graph.dimension() == 2 ? batch_ls::InitialGuess::kChordal
                                                         : batch_ls::InitialGuess::kFile;
   }
   run.estimate = batch_ls::solve(prefix.graph, batch).estimate;
@@ -203,8 +203,8 @@ OnlineResult run_online(const datasets::Graph& graph,
   if (options.reference.initial_guess == batch_ls::InitialGuess::kGiven &&
       !options.auto_initial_guess) {
     throw std::invalid_argument(
-        "online comparison: the prefix optimum needs its own start (file, odometry or "
-        "rotation-first), not a given estimate");
+        "online comparison: the prefix optimum needs its own start (file, odometry, "
+        "rotation-first or chordal), not a given estimate");
   }
   const std::vector<datasets::ArrivalStep> steps = datasets::arrival_steps(graph);
   OnlineResult result;

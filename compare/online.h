@@ -98,7 +98,7 @@ struct OnlineOptions {
   std::vector<std::size_t> checkpoints;
   /// The from-scratch solve of every G_t (its own start: options.initial_guess; kGiven is
   /// refused). With auto_initial_guess the start is chosen per prefix as `smap solve
-  /// --init auto` does: rotation-first for a 2-D G_t, the file's values otherwise.
+  /// --init auto` does in 2-D: chordal for a 2-D G_t, the file's values otherwise.
   batch_ls::BatchOptions reference;
   bool auto_initial_guess = true;
   /// Relative chi² difference within which a re-solved estimator is at "the same" minimum.

@@ -96,8 +96,8 @@ void SolverFlags::add_to(CLI::App& app) {
   app.add_option("--iekf-iterations", iekf_max_iterations, "IEKF: iteration cap")
       ->capture_default_str();
   app.add_option("--init", init,
-                 "Batch start: auto (rotation-first for 2-D graphs, chordal for 3-D ones), file, "
-                 "odometry, rotation-first (2-D), chordal (3-D) or ekf (the filter's estimate)")
+                 "Batch start: auto (chordal for 2-D and 3-D pose graphs), file, odometry, "
+                 "rotation-first (2-D), chordal or ekf (the filter's estimate)")
       ->capture_default_str();
   app.add_option("--max-iterations", max_iterations, "Batch: iteration cap (reported if hit)")
       ->capture_default_str();
@@ -139,10 +139,10 @@ compare::RunOptions SolverFlags::run_options() const {
   o.batch.cancel = [] { return interrupt_signal() != 0; };
 
   if (init == "auto") {
-    // Rotation-first (2-D) and chordal (3-D) reach the lowest chi² on every shared
-    // dataset, and the same optimum as the file's start where that one is good
-    // (bench/RESULTS.md); resolved per graph by resolve_initial_guess().
-    o.batch.initial_guess = batch_ls::InitialGuess::kRotationFirst;
+    // The chordal start reaches the lowest chi² on every shared dataset, and the same
+    // optimum as the file's start where that one is good (bench/RESULTS.md); resolved per
+    // graph by resolve_initial_guess().
+    o.batch.initial_guess = batch_ls::InitialGuess::kChordal;
   } else if (init == "file") {
     o.batch.initial_guess = batch_ls::InitialGuess::kFile;
   } else if (init == "odometry") {

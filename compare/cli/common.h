@@ -72,7 +72,7 @@ void warn_unfinished(const compare::SolverRun& run);
 /// to raise (--memory-limit-gb past MemAvailable; the job's or shell's limit otherwise).
 std::string memory_advice(const stochastic_map::InsufficientMemory& e);
 
-/// --init auto: batch_ls::default_initial_guess (rotation-first in 2-D, chordal in 3-D).
+/// --init auto: batch_ls::default_initial_guess (chordal in 2-D and 3-D).
 void resolve_initial_guess(const SolverFlags& flags, const datasets::Graph& graph,
                            compare::RunOptions& options);
 

@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 
+#include "smap/batch_ls/solve.h"
 #include "smap/datasets/objective.h"
 #include "smap/geometry/angle.h"
 #include "smap/geometry/pose2.h"
@@ -81,22 +82,27 @@ TEST(OdometryGuess, ComposesTheChainEvenWhenAnEdgePointsBackwards) {
   }
 }
 
-TEST(RotationFirstGuess, RecoversANoiseFreeGraphFromAPoorStart) {
+// A 2-D start on noise-free graphs whose stored values are far from the truth, headings
+// included: the anchor (pose 0) carries the true value, so the whole graph is recovered.
+void expect_recovers_noise_free_graphs(datasets::Estimate (*guess)(const Graph&)) {
   testing::Simulation s;
   s.poses = 40;
   s.loops = 15;
   s.landmarks = 6;
   s.noise = 0.0;
-  s.start_noise = 1.0;  // a start far from the truth, headings included
+  s.start_noise = 1.0;
   for (const unsigned seed : {1u, 2u, 3u}) {
     s.seed = seed;
     const testing::SimulatedGraph sim = testing::simulate(s);
     ASSERT_GT(datasets::chi2(sim.graph), 1e3);
-    const datasets::Estimate x = rotation_first_guess(sim.graph);
-    // The anchor (pose 0) carries the true value, so the whole graph is recovered.
+    const datasets::Estimate x = guess(sim.graph);
     EXPECT_LT(max_difference(sim.graph, x, sim.truth), 1e-9) << "seed " << seed;
     EXPECT_LT(datasets::chi2(sim.graph, x), 1e-12);
   }
+}
+
+TEST(RotationFirstGuess, RecoversANoiseFreeGraphFromAPoorStart) {
+  expect_recovers_noise_free_graphs(&rotation_first_guess);
 }
 
 TEST(RotationFirstGuess, SpreadsAHeadingMisclosureEvenlyAroundALoop) {
@@ -360,7 +366,7 @@ TEST(ChordalGuess, NamesAPoseWhoseRotationNoRelativePoseEdgeReaches) {
   }
 }
 
-TEST(ChordalGuess, RefusesAGraphWithoutRelativePoseEdgesOrNotIn3d) {
+TEST(ChordalGuess, RefusesA3dGraphWithoutRelativePoseEdgesOrMixedDimensions) {
   Graph one("one.g2o");
   one.add_node(pose3_node(0, 0.0));
   try {
@@ -370,9 +376,89 @@ TEST(ChordalGuess, RefusesAGraphWithoutRelativePoseEdgesOrNotIn3d) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("one.g2o: chordal initialisation: the graph has "
                                                "no 3-D relative-pose edge (EDGE_SE3:QUAT)"));
   }
+  // Poses of both dimensions: neither relaxation applies.
+  Graph mixed("mixed.g2o");
+  mixed.add_node(pose3_node(0, 0.0));
+  datasets::Node planar;
+  planar.id = 1;
+  planar.kind = datasets::NodeKind::kPose2;
+  planar.value = datasets::NodeValue::Zero(3);
+  mixed.add_node(planar);
+  try {
+    chordal_guess(mixed);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("needs a 2-D or a 3-D graph"));
+  }
+}
+
+TEST(ChordalGuess, In2dRecoversANoiseFreeGraphFromAPoorStart) {
+  expect_recovers_noise_free_graphs(&chordal_guess);
+}
+
+TEST(ChordalGuess, In2dAgreesWithTheRotationFirstStartAtLowNoise) {
+  // Where no loop closure's angle is unwrapped wrongly, the two heading estimates minimise
+  // the same weighted misclosures to second order in the residual angles, and the
+  // positions are solved the same way given them.
   testing::Simulation s;
-  const testing::SimulatedGraph planar = testing::simulate(s);
-  EXPECT_THROW(chordal_guess(planar.graph), std::invalid_argument);
+  s.poses = 40;
+  s.loops = 15;
+  s.landmarks = 6;
+  s.noise = 0.01;
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    s.seed = seed;
+    const testing::SimulatedGraph sim = testing::simulate(s);
+    const datasets::Estimate lago = rotation_first_guess(sim.graph);
+    const datasets::Estimate chordal = chordal_guess(sim.graph);
+    double position = 0;
+    double heading = 0;
+    double odometry = 0;
+    for (std::size_t i = 0; i < sim.graph.num_nodes(); ++i) {
+      position = std::max(position, (chordal[i].head<2>() - lago[i].head<2>()).norm());
+      odometry =
+          std::max(odometry, (sim.graph.nodes()[i].value.head<2>() - lago[i].head<2>()).norm());
+      if (sim.graph.nodes()[i].kind == datasets::NodeKind::kPose2) {
+        heading = std::max(heading, std::abs(g::wrap_angle(chordal[i](2) - lago[i](2))));
+      }
+    }
+    EXPECT_LT(heading, 1e-3) << "seed " << seed;
+    EXPECT_LT(position, 1e-2) << "seed " << seed;
+    EXPECT_GT(odometry, 10 * position) << "seed " << seed;  // not true of any two estimates
+  }
+}
+
+TEST(ChordalGuess, In2dAPosePriorSetsTheHeadings) {
+  // A prior on pose 0 at a rotated frame (and no fixed node): the chordal headings follow
+  // it, as the rotation-first ones do.
+  testing::Simulation s;
+  s.poses = 20;
+  s.loops = 5;
+  s.noise = 0.0;
+  s.pose_prior = true;
+  s.start_noise = 0.5;
+  const testing::SimulatedGraph sim = testing::simulate(s);
+  const datasets::Estimate x = chordal_guess(sim.graph);
+  EXPECT_LT(max_difference(sim.graph, x, sim.truth), 1e-9);
+  EXPECT_LT(max_difference(sim.graph, x, rotation_first_guess(sim.graph)), 1e-9);
+}
+
+// On the noisier Manhattan variants the breadth-first tree of rotation-first unwraps some
+// loop closures' angles wrongly, and Gauss–Newton from that start ends in a minimum with
+// headings near ±π off their edges; the chordal start unwraps nothing.
+TEST(ChordalGuess, OnInputM3500bLeadsToAMinimumFarBelowRotationFirsts) {
+  const char* name = "2d/input_M3500b_g2o.g2o";
+  if (!testing::have_dataset(name)) GTEST_SKIP() << name << " not in " << SMAP_DATA_DIR;
+  const Graph& graph = testing::dataset(name);
+  BatchOptions options;
+  options.initial_guess = InitialGuess::kRotationFirst;
+  const BatchResult rotation_first = solve(graph, options);
+  options.initial_guess = InitialGuess::kChordal;
+  const BatchResult chordal = solve(graph, options);
+  EXPECT_EQ(default_initial_guess(graph), InitialGuess::kChordal);
+  ASSERT_TRUE(chordal.converged) << chordal.message;
+  EXPECT_LT(chordal.final_chi2, 0.6 * rotation_first.final_chi2)
+      << chordal.final_chi2 << " against " << rotation_first.final_chi2;
+  EXPECT_LT(3 * chordal.iterations, rotation_first.iterations);
 }
 
 }  // namespace

@@ -144,7 +144,7 @@ TEST(Online, OnATreeEveryEstimatorIsTheCompositionAtEveryStep) {
         }
       }
     }
-    // The reference solves from its own (rotation-first) start and lands on the same tree.
+    // The reference solves from its own (chordal) start and lands on the same tree.
     for (std::size_t k = 0; k < view.prefix.nodes.size(); ++k) {
       const NodeValue& want = composed[view.prefix.nodes[k]];
       EXPECT_LT((view.optimum.estimate[k] - want).lpNorm<Eigen::Infinity>(), 1e-6);
@@ -373,7 +373,7 @@ TEST(Online, TheLastCheckpointIsTheOfflineReport) {
   sim.poses = 80;
   const Graph g = datasets::simulate(sim).graph;
   RunOptions offline;
-  offline.batch.initial_guess = batch_ls::InitialGuess::kRotationFirst;
+  offline.batch.initial_guess = batch_ls::InitialGuess::kChordal;  // as a 2-D prefix's reference
   const SolverRun batch = run_solver(g, SolverName::kBatch, offline);
   const auto estimators = every_estimator(g);
   OnlineOptions options;
