@@ -149,6 +149,29 @@ void add_linear_term(NormalEquations& eq, int var_a, const Vec<N>& known_a, int 
   }
 }
 
+// Adds the chordal relaxation's edge term min w ‖X_b − M X_a‖²_F over unknown N×C blocks
+// X_a, X_b (at rows var_*; var_* < 0 marks a known block, given as known_*), M orthogonal
+// (MᵀM = I, so both diagonal blocks are w I): in 2-D X = (cos θ, sin θ) and M = R(z_φ), in
+// 3-D X = Rᵀ and M = R_ijᵀ.
+template <int N, int C>
+void add_rotation_term(NormalEquations& eq, int var_a, const Eigen::Matrix<double, N, C>& known_a,
+                       int var_b, const Eigen::Matrix<double, N, C>& known_b, const Mat<N>& M,
+                       double w) {
+  const Mat<N> I = Mat<N>::Identity();
+  if (var_a >= 0) {
+    eq.add_block(var_a, var_a, w * I);
+    if (var_b < 0) eq.add_rhs(var_a, w * M.transpose() * known_b);
+  }
+  if (var_b >= 0) {
+    eq.add_block(var_b, var_b, w * I);
+    if (var_a < 0) eq.add_rhs(var_b, w * M * known_a);
+  }
+  if (var_a >= 0 && var_b >= 0) {
+    eq.add_block(var_b, var_a, Mat<N>(-w * M));
+    eq.add_block(var_a, var_b, Mat<N>(-w * M.transpose()));
+  }
+}
+
 // Marginal information of the heading of a 3×3 pose information (LAGO's weight):
 // 1 / (W⁻¹)_θθ, the Schur complement W_θθ − W_θt W_tt⁻¹ W_tθ.
 double heading_weight(const Mat<3>& W) {
@@ -345,31 +368,18 @@ void chordal_headings(const Graph& graph, const std::vector<int>& heading_var, i
   NormalEquations rotations(2 * headings, kChordal);
   rotations.reserve(graph.num_edges(), 2);
   const auto u = [](double theta) { return Vec<2>(std::cos(theta), std::sin(theta)); };
-  const Mat<2> I2 = Mat<2>::Identity();
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
     if (edge.kind == EdgeKind::kRelativePose2) {
       const std::size_t b = graph.index_of(edge.nodes[1]);
       const double w = heading_weight(weight_of(edge));
-      const Mat<2> R = g::rotation2(edge.z(2));
-      const int va = heading_var[a] < 0 ? -1 : 2 * heading_var[a];
-      const int vb = heading_var[b] < 0 ? -1 : 2 * heading_var[b];
-      if (va >= 0) {
-        rotations.add_block(va, va, w * I2);  // Rᵀ R = I
-        if (vb < 0) rotations.add_rhs(va, w * R.transpose() * u(x[b](2)));
-      }
-      if (vb >= 0) {
-        rotations.add_block(vb, vb, w * I2);
-        if (va < 0) rotations.add_rhs(vb, w * R * u(x[a](2)));
-      }
-      if (va >= 0 && vb >= 0) {
-        rotations.add_block(vb, va, -w * R);
-        rotations.add_block(va, vb, Mat<2>(-w * R.transpose()));
-      }
+      add_rotation_term<2, 1>(rotations, heading_var[a] < 0 ? -1 : 2 * heading_var[a], u(x[a](2)),
+                              heading_var[b] < 0 ? -1 : 2 * heading_var[b], u(x[b](2)),
+                              g::rotation2(edge.z(2)), w);
     } else if (edge.kind == EdgeKind::kPrior && graph.nodes()[a].kind == NodeKind::kPose2 &&
                heading_var[a] >= 0) {
       const double w = heading_weight(weight_of(edge));
-      rotations.add_block(2 * heading_var[a], 2 * heading_var[a], w * I2);
+      rotations.add_block(2 * heading_var[a], 2 * heading_var[a], w * Mat<2>::Identity());
       rotations.add_rhs(2 * heading_var[a], w * u(edge.z(2)));
     }
   }
@@ -526,14 +536,7 @@ Estimate rotation_first_guess(const Graph& graph) {
 }
 
 Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
-  if (graph.dimension() == 2) {
-    if (seed.size() != graph.num_nodes()) {
-      throw std::invalid_argument("seed estimate has " + std::to_string(seed.size()) +
-                                  " nodes, graph has " + std::to_string(graph.num_nodes()));
-    }
-    return planar_guess(graph, seed, Headings::kChordal);
-  }
-  if (graph.dimension() != 3) {
+  if (graph.dimension() != 2 && graph.dimension() != 3) {
     throw std::invalid_argument(datasets::with_source(
         graph,
         "chordal initialisation needs a 2-D or a 3-D graph (poses and points of one "
@@ -543,6 +546,7 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
     throw std::invalid_argument("seed estimate has " + std::to_string(seed.size()) +
                                 " nodes, graph has " + std::to_string(graph.num_nodes()));
   }
+  if (graph.dimension() == 2) return planar_guess(graph, seed, Headings::kChordal);
   const std::size_t n = graph.num_nodes();
   const auto is_pose3 = [&](std::size_t i) { return graph.nodes()[i].kind == NodeKind::kPose3; };
   std::vector<bool> has_rotation_term(n, false);
@@ -658,30 +662,16 @@ Estimate chordal_guess(const Graph& graph, const Estimate& seed) {
   };
   NormalEquations rotations(rotation_unknowns, kChordal, 3);
   rotations.reserve(graph.num_edges(), 3);
-  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
   for (const Edge& edge : graph.edges()) {
     const std::size_t a = graph.index_of(edge.nodes[0]);
     if (edge.kind == EdgeKind::kRelativePose3) {
       const std::size_t b = graph.index_of(edge.nodes[1]);
       const double w = rotation_weight(weight_of(edge));
-      const Eigen::Matrix3d R_ab = pose3_value(edge.z).rotation();
-      const int va = rotation_var[a];
-      const int vb = rotation_var[b];
-      if (va >= 0) {
-        rotations.add_block(va, va, w * I3);
-        if (vb < 0) rotations.add_rhs(va, w * R_ab * rotation_t(b));
-      }
-      if (vb >= 0) {
-        rotations.add_block(vb, vb, w * I3);
-        if (va < 0) rotations.add_rhs(vb, w * R_ab.transpose() * rotation_t(a));
-      }
-      if (va >= 0 && vb >= 0) {
-        rotations.add_block(va, vb, -w * R_ab);
-        rotations.add_block(vb, va, -w * R_ab.transpose());
-      }
+      add_rotation_term<3, 3>(rotations, rotation_var[a], rotation_t(a), rotation_var[b],
+                              rotation_t(b), pose3_value(edge.z).rotation().transpose(), w);
     } else if (edge.kind == EdgeKind::kPrior && is_pose3(a) && rotation_var[a] >= 0) {
       const double w = rotation_weight(weight_of(edge));
-      rotations.add_block(rotation_var[a], rotation_var[a], w * I3);
+      rotations.add_block(rotation_var[a], rotation_var[a], w * Eigen::Matrix3d::Identity());
       rotations.add_rhs(rotation_var[a], w * pose3_value(edge.z).rotation().transpose());
     }
   }
